@@ -1,0 +1,97 @@
+cmake_minimum_required(VERSION 3.22)
+project(sram_workcell VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Wno-deprecated-copy -Wno-class-memaccess)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+# PCL's own CMake config drags in VTK (and through it MPI) for modules we do not use; the
+# kd-tree, search and registration modules need only these libraries and FLANN.
+find_path(PCL_INCLUDE_DIR pcl/kdtree/kdtree_flann.h PATH_SUFFIXES pcl-1.13 REQUIRED)
+foreach(m common kdtree search registration features sample_consensus)
+  find_library(PCL_${m}_LIBRARY pcl_${m} REQUIRED)
+  list(APPEND PCL_LIBRARIES ${PCL_${m}_LIBRARY})
+endforeach()
+find_library(FLANN_LIBRARY flann_cpp REQUIRED)
+find_library(LZ4_LIBRARY lz4 REQUIRED)
+add_library(sram_pcl INTERFACE)
+target_include_directories(sram_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIR})
+target_link_libraries(sram_pcl INTERFACE ${PCL_LIBRARIES} ${FLANN_LIBRARY} ${LZ4_LIBRARY} Eigen3::Eigen)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 QUIET)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
+
+# One library per code folder; each globs its own sources so that files can be added freely.
+function(sram_library name dir)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(srcs)
+    add_library(${name} STATIC ${srcs})
+    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${name} PUBLIC Eigen3::Eigen ${ARGN})
+  else()  # header-only so far
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${name} INTERFACE Eigen3::Eigen ${ARGN})
+  endif()
+endfunction()
+
+sram_library(sram_registration registration)
+target_link_libraries(sram_registration PRIVATE sram_pcl)
+sram_library(sram_contact contact sram_registration)
+sram_library(sram_control control sram_registration)
+sram_library(sram_calib calib ${OpenCV_LIBS})
+sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
+
+# The command-line program: all app/ sources but main.cpp also form a library, so that the
+# end-to-end tests can drive the same code without spawning processes.
+file(GLOB app_srcs CONFIGURE_DEPENDS app/*.cpp)
+list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
+add_library(sram_app STATIC ${app_srcs})
+target_include_directories(sram_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sram_app PUBLIC sram_registration sram_contact sram_control sram_vision sram_calib
+  yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT ${OpenCV_LIBS} sram_pcl)
+add_executable(sram app/main.cpp)
+target_link_libraries(sram PRIVATE sram_app)
+
+enable_testing()
+include(GoogleTest)
+# One test executable per tests/ subfolder, linked only with what it tests, so a library's tests
+# build while other folders are being worked on.
+set(test_libs_registration sram_registration sram_pcl)
+set(test_libs_contact sram_contact)
+set(test_libs_control sram_control)
+set(test_libs_calib sram_calib)
+set(test_libs_vision sram_vision)
+set(test_libs_app sram_app)
+foreach(suite registration contact control calib vision app)
+  file(GLOB test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
+  if(test_srcs)
+    add_executable(test_${suite} ${test_srcs})
+    target_link_libraries(test_${suite} PRIVATE ${test_libs_${suite}} GTest::gtest_main)
+    target_compile_definitions(test_${suite} PRIVATE
+      SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+      SRAM_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared"
+      SRAM_BINARY="$<TARGET_FILE:sram>")
+    if(suite STREQUAL "app")
+      add_dependencies(test_${suite} sram)
+    endif()
+    gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  endif()
+endforeach()
+
+file(GLOB bench_srcs CONFIGURE_DEPENDS tests/bench/*.cpp)
+if(bench_srcs)
+  add_executable(sram_bench ${bench_srcs})
+  target_link_libraries(sram_bench PRIVATE sram_app benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(sram_bench PRIVATE SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,72 @@
+// The scenario YAML of the contract (data/scenarios/*.yaml) as a plain struct, in the units of
+// the file (mm, deg, N, N/m, Hz). Keys missing from the file take the paper's Section IV values.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "registration/observation.hpp"
+#include "registration/registration.hpp"
+
+namespace sram::app {
+
+struct Scenario {
+  std::string name = "scenario";       // file stem
+  std::string path;                    // the YAML file itself ("" when built in code)
+
+  // part
+  std::string part_dxf;                // absolute or relative to the YAML's folder (resolved)
+  int part_index = -1;                 // -1: the largest part of the drawing
+  std::array<double, 3> nominal_pose{0, 0, 0};  // x_mm, y_mm, theta_deg
+
+  std::array<double, 4> truth_rho{2, 1, 4, -2};   // dx mm, dy mm, theta deg, dr mm
+
+  std::string prior_source = "config";            // config | vision
+  std::array<double, 4> prior_rho0{0, 0, 0, 0};
+  std::array<double, 4> prior_P0_sigma{3, 3, 3, 2};  // mm, mm, deg, mm
+
+  double tool_diameter_mm = 11.1125;
+  double tool_stiffness_N_per_m = 20000;
+  double tool_stiffness_error = 0.2;
+  double tool_radius_tolerance_mm = 2.0;          // 1 sigma of the tool radius prior (vision seed)
+
+  double force_desired_N = 3;
+  double feed_mm_per_s = 20;
+  double spindle_rpm = 5000;
+  double noise_amplitude_N = 5;
+  double white_noise_N = 0.2;                     // std of white force noise at the controller rate
+  double lead_in_mm = 8;                          // approach from outside along the normal
+  double overlap_mm = 30;                         // path beyond one full lap
+
+  double robot_repeatability_mm = 0.0;            // std of Gaussian tool-position noise
+
+  double controller_rate_hz = 1000;
+  double m_a = 2, b_a = 300, k_a = 0;             // kg, N s/m, N/m
+
+  double sram_rate_hz = 25;
+  std::array<double, 2> S_sigma_mm{0.1, 0.1};
+  double sigma_a0_mm = 3, sigma_a_min_mm = 0.01, j_a = 0.5;
+  std::string contact_model = "exact";            // paper | exact
+  double filter_cutoff_hz = 15;                   // anti-alias low-pass of the point accumulator
+  double contact_threshold_N = 1.0;               // filtered force that counts as contact
+
+  std::string camera_yaml;                        // vision: camera file (resolved), "" = default camera
+
+  unsigned seed = 1;
+};
+
+/// Reads the YAML file, applies `overrides` ("dotted.key=value", YAML syntax for the value) and
+/// checks every value. Throws InputError naming the file and the key on any problem.
+Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides = {});
+
+/// The estimator's configuration implied by the scenario (assumed k_t, P0, S_i, model; rad inside).
+RegistrationConfig registration_config(const Scenario& s);
+
+/// Converts between the contract's units (deg) and the estimator's (rad) for rho and P.
+Vec4 rho_from_deg(const std::array<double, 4>& rho_deg);
+std::array<double, 4> rho_to_deg(const Vec4& rho);
+Mat4 covariance_to_deg(const Mat4& P_rad);
+Mat4 covariance_from_sigma_deg(const std::array<double, 4>& sigma_deg);
+
+}  // namespace sram::app
