@@ -38,6 +38,7 @@ struct Scenario {
   double white_noise_N = 0.2;                     // std of white force noise at the controller rate
   double lead_in_mm = 8;                          // approach from outside along the normal
   double overlap_mm = 30;                         // path beyond one full lap
+  double start_fraction = 0.0;                    // where on the outer loop the lap starts [0, 1)
 
   double robot_repeatability_mm = 0.0;            // std of Gaussian tool-position noise
 
@@ -48,6 +49,7 @@ struct Scenario {
   std::array<double, 2> S_sigma_mm{0.1, 0.1};
   double sigma_a0_mm = 3, sigma_a_min_mm = 0.01, j_a = 0.5;
   std::string contact_model = "exact";            // paper | exact
+  double compliance_rel_sigma = -1;              // consider sigma of 1/k_t; < 0: |tool.stiffness_error|
   double filter_cutoff_hz = 15;                   // anti-alias low-pass of the point accumulator
   double contact_threshold_N = 1.0;               // filtered force that counts as contact
 

@@ -1,13 +1,21 @@
 // The SRAM estimator (paper III-B to III-F): accumulates observations, minimises
-// L(rho) = (rho - rho0)' P0^-1 (rho - rho0) + sum_i e_i' S_i^-1 e_i   (Eq. 7)
+// L(rho) = 1/2 (rho - rho0)' P0^-1 (rho - rho0) + 1/2 sum_i e_i' S_i^-1 e_i   (Eq. 7)
 // with one Newton step per update() (Eq. 8, 9) or to convergence with solve(), and gives the
-// covariance of Eq. 17. Internally rho = [mm, mm, rad, mm].
+// covariance of Eq. 17. Internally rho = [mm, mm, rad, mm]. L carries the paper's factor 1/2
+// (cost.hpp); Newton steps do not depend on it, and with it Eq. 17 holds as written.
+//
+// Correspondences are cached per observation: at a full (kd-tree) search the primitive found
+// becomes the observation's anchor, with lower bounds of the distance from that query point to
+// every other piece and to the pieces not adjacent to the anchor. Distances being 1-Lipschitz,
+// later queries that moved by less than the margin are answered exactly from the anchor alone
+// (or the anchor and its neighbours); otherwise, and for new observations, a full search again.
 #pragma once
 
 #include <memory>
 #include <vector>
 
 #include "registration/cad_model.hpp"
+#include "registration/cost.hpp"
 #include "registration/observation.hpp"
 
 namespace sram {
@@ -23,6 +31,7 @@ struct RegistrationConfig {
   double stiffness_rel_sigma = 0.2;
   double max_step_mm = 2.0;                 // step limit on dx, dy, dr
   double max_step_rad = 2.0 * M_PI / 180.0; // step limit on theta
+  int max_halvings = 8;                     // line search: halvings before the step is refused
 };
 
 struct UpdateReport {
@@ -30,6 +39,8 @@ struct UpdateReport {
   Vec4 step = Vec4::Zero();   // accepted change of rho
   bool full_hessian = true;   // false: the full Hessian was not positive definite, Gauss-Newton used
   int halvings = 0;           // step halvings needed to decrease L
+  bool accepted = true;       // false: no step decreased L, rho kept
+  double predicted_decrease = 0.0;  // 1/2 g' H^-1 g of the (unlimited) Newton step
 };
 
 struct SolveReport {
@@ -50,10 +61,17 @@ class Registration {
 
   const Vec4& rho() const { return rho_; }
   void set_rho(const Vec4& rho) { rho_ = rho; }
-  /// Eq. 17 at the current rho with the full Hessian (mm^2, rad^2).
-  Mat4 covariance() const;
+  /// Eq. 17 at the current rho with the full Hessian (mm^2, rad^2). If the full Hessian is not
+  /// positive definite the Gauss-Newton one is used (P = (P0^-1 + sum J'S^-1J)^-1) and
+  /// *full_hessian is set false.
+  Mat4 covariance(bool* full_hessian = nullptr) const;
   /// Eq. 17 plus the stiffness consider term: what to compare the true error with.
-  Mat4 honest_covariance() const;
+  /// P + (H^-1 B) sigma_c^2 (H^-1 B)', c = 1000/k_t (mm/N), sigma_c = stiffness_rel_sigma c,
+  /// B = d(grad L)/dc: the sensitivity of the estimate to an error of the assumed stiffness,
+  /// which no amount of data removes (it is the dr direction, ESTIMATION-NOTES 3).
+  Mat4 honest_covariance(bool* full_hessian = nullptr) const;
+  /// The features matched to each observation at the current rho (for plots and tests).
+  std::vector<Feature> correspondences() const;
   double cost() const;
   size_t size() const { return observations_.size(); }
   const std::vector<Observation>& observations() const { return observations_; }
@@ -61,10 +79,30 @@ class Registration {
   const CadModel& model() const { return *model_; }
 
  private:
+  struct Match {
+    Feature feature;
+    int anchor = -1;             // primitive of the last full search, -1: never matched
+    Vec2 q_full = Vec2::Zero();  // query point of the last full search
+    double other1 = 0.0;         // lower bound of the distance from q_full to pieces != anchor
+    double other3 = 0.0;         // ... to pieces not adjacent to the anchor
+  };
+  void full_match(const Vec2& q, Match* mt) const;
+  // Matches every observation at rho, using `matches` as hints and overwriting them.
+  void match(const StateFrame& x, std::vector<Match>* matches) const;
+  NormalEquations equations(const StateFrame& x, const std::vector<Match>& matches) const;
+  double cost_at(const StateFrame& x, const std::vector<Match>& matches) const;
+  // Covariance pieces at rho_: P (Eq. 17) and H^-1 B.
+  void covariance_parts(Mat4* P, Vec4* HinvB, bool* full_hessian) const;
+
   std::shared_ptr<const CadModel> model_;
   RegistrationConfig config_;
+  Mat4 P0_inv_;
+  Mat2 S_inv_;
   Vec4 rho_;
   std::vector<Observation> observations_;
+  std::vector<Match> matches_;  // valid at matched_rho_ for the first matches_.size() observations
+  std::vector<Match> trial_;    // line-search scratch, swapped in when a step is accepted
+  Vec4 matched_rho_ = Vec4::Zero();
 };
 
 }  // namespace sram

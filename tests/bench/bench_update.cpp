@@ -1,0 +1,82 @@
+// Registration::update() (one safeguarded Newton step with re-matching and line search) against
+// the number of observations held, around a 180 x 80 mm cover with fillets and a notch.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "registration/registration.hpp"
+
+namespace sram {
+namespace {
+
+Loop cover() {
+  return {make_segment({10, 0}, {170, 0}),   make_arc({170, 10}, 10, -M_PI / 2, M_PI / 2),
+          make_segment({180, 10}, {180, 70}), make_arc({170, 70}, 10, 0, M_PI / 2),
+          make_segment({170, 80}, {105, 80}), make_segment({105, 80}, {105, 70}),
+          make_arc({95, 70}, 10, 0, -M_PI),    make_segment({85, 70}, {85, 80}),
+          make_segment({85, 80}, {10, 80}),   make_arc({10, 70}, 10, M_PI / 2, M_PI / 2),
+          make_segment({0, 70}, {0, 10}),     make_arc({10, 10}, 10, M_PI, M_PI / 2)};
+}
+
+// n observations spread evenly around the part, misregistered by rho_true, with 0.05 mm noise.
+Registration make(size_t n) {
+  const Loop loop = cover();
+  RegistrationConfig cfg;
+  cfg.tool.radius_mm = 11.1125 / 2;
+  cfg.tool.stiffness_N_per_m = 24000;
+  cfg.P0 = Vec4(3, 3, 3 * M_PI / 180, 2).array().square().matrix().asDiagonal();
+  cfg.S = Mat2::Identity() * 0.01;
+  Registration reg(std::make_shared<CadModel>(loop), cfg);
+  const Vec4 truth(1.2, -0.7, 2.0 * M_PI / 180, -0.4);
+  Mat2 R;
+  R << std::cos(truth(2)), -std::sin(truth(2)), std::sin(truth(2)), std::cos(truth(2));
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const double per = perimeter(loop);
+  size_t i = 0;
+  for (const Primitive& p : loop) {
+    const size_t k = std::max<size_t>(1, size_t(std::llround(n * length(p) / per)));
+    for (size_t j = 0; j < k && i < n; ++j, ++i) {
+      const double s = (j + 0.5) / k;
+      const Vec2 t = tangent_at(p, s), out(t.y(), -t.x());
+      Observation o;
+      o.force_N = 3.0;
+      o.p_t = R * (point_at(p, s) + (cfg.tool.radius_mm + truth(3) - 0.125) * out) + truth.head<2>() +
+              Vec2(noise(rng), noise(rng));
+      o.u_n = -out;
+      reg.add(o);
+    }
+  }
+  return reg;
+}
+
+// At the converged estimate: what every online update costs once the estimate has settled.
+void BM_UpdateConverged(benchmark::State& state) {
+  Registration reg = make(size_t(state.range(0)));
+  reg.solve();
+  for (auto _ : state) benchmark::DoNotOptimize(reg.update());
+  state.SetComplexityN(state.range(0));
+  state.counters["obs"] = double(reg.size());
+}
+BENCHMARK(BM_UpdateConverged)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond)->Complexity(benchmark::oN);
+
+// Moving: each update starts 0.05 mm / 0.05 deg away from the last, so every correspondence is
+// re-matched before the step (as while the estimate is still converging).
+void BM_UpdateMoving(benchmark::State& state) {
+  Registration reg = make(size_t(state.range(0)));
+  reg.solve();
+  const Vec4 rho = reg.rho();
+  int k = 0;
+  for (auto _ : state) {
+    const double sgn = (k++ % 2) ? 1.0 : -1.0;
+    reg.set_rho(rho + sgn * Vec4(0.05, 0.05, 0.05 * M_PI / 180, 0.05));
+    benchmark::DoNotOptimize(reg.update());
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_UpdateMoving)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond)->Complexity(benchmark::oN);
+
+}  // namespace
+}  // namespace sram
