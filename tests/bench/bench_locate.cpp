@@ -1,0 +1,44 @@
+// One locate_part on a 1280x1024 image of a part with holes (overhead camera, 0.3 mm/px).
+#include <benchmark/benchmark.h>
+
+#include "vision/locate.hpp"
+#include "vision/render.hpp"
+
+namespace {
+
+sram::Part bench_part() {
+  using sram::make_arc;
+  using sram::make_segment;
+  sram::Part p;
+  p.outer = {make_segment({-60, -35}, {60, -35}), make_arc({60, 0}, 35, -M_PI / 2, M_PI),
+             make_segment({60, 35}, {-60, 35}), make_segment({-60, 35}, {-60, -35})};
+  p.holes = {{make_arc({-30, 10}, 6, 0, -M_PI), make_arc({-30, 10}, 6, -M_PI, -M_PI)},
+             {make_arc({40, -5}, 4, 0, -M_PI), make_arc({40, -5}, 4, -M_PI, -M_PI)}};
+  return p;
+}
+
+void BM_LocatePart(benchmark::State& state) {
+  const sram::CameraModel cam =
+      sram::look_at_camera(1280, 1024, {0, 0, 1000}, {0, 0}, 0.3, {-0.08, 0.03, 0, 0, 0});
+  const sram::Part part = bench_part();
+  sram::RenderOptions ro;
+  ro.clutter = true;
+  ro.noise_sigma = 3;
+  const cv::Mat img = sram::render_part(part, {12.5, -7.25, 37}, cam, ro);
+  for (auto _ : state) {
+    sram::LocateResult r = sram::locate_part(img, part, cam);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_LocatePart)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_RenderPart(benchmark::State& state) {
+  const sram::CameraModel cam = sram::look_at_camera(1280, 1024, {0, 0, 1000}, {0, 0}, 0.3);
+  const sram::Part part = bench_part();
+  sram::RenderOptions ro;
+  ro.clutter = true;
+  for (auto _ : state) benchmark::DoNotOptimize(sram::render_part(part, {0, 0, 20}, cam, ro));
+}
+BENCHMARK(BM_RenderPart)->Unit(benchmark::kMillisecond);
+
+}  // namespace

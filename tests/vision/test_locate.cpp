@@ -1,0 +1,238 @@
+// The contour locator on rendered images: accuracy at random poses for two cameras, both
+// polarities, parts with holes, clutter; an honest covariance (NEES); ambiguity and bad input.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <random>
+
+#include "registration/error.hpp"
+#include "vision/locate.hpp"
+#include "vision/render.hpp"
+
+namespace sram {
+namespace {
+
+// A closed loop through `corners` (counter-clockwise) with every corner rounded by `r`.
+Loop rounded_polygon(const std::vector<Vec2>& corners, double r) {
+  Loop loop;
+  const size_t n = corners.size();
+  std::vector<Vec2> in(n), out(n);
+  std::vector<Primitive> arcs;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 p = corners[(i + n - 1) % n], c = corners[i], q = corners[(i + 1) % n];
+    const Vec2 u = (p - c).normalized(), v = (q - c).normalized();
+    const double half = std::acos(std::clamp(u.dot(v), -1.0, 1.0)) / 2;
+    const double d = r / std::tan(half);
+    in[i] = c + u * d;
+    out[i] = c + v * d;
+    const Vec2 centre = c + (u + v).normalized() * (r / std::sin(half));
+    const Vec2 a = in[i] - centre, b = out[i] - centre;
+    const double start = std::atan2(a.y(), a.x());
+    double sweep = std::atan2(b.y(), b.x()) - start;
+    sweep = std::remainder(sweep, 2 * M_PI);
+    arcs.push_back(make_arc(centre, r, start, sweep));
+  }
+  for (size_t i = 0; i < n; ++i) {
+    loop.push_back(arcs[i]);
+    loop.push_back(make_segment(out[i], in[(i + 1) % n]));
+  }
+  return loop;
+}
+
+Loop circle_hole(const Vec2& c, double r) {  // clockwise, as holes run
+  return {make_arc(c, r, 0.0, -M_PI), make_arc(c, r, -M_PI, -M_PI)};
+}
+
+// An asymmetric bracket: 120 x 70 with a step, rounded corners, two holes; frame at a corner.
+Part bracket() {
+  Part p;
+  p.outer = rounded_polygon({{0, 0}, {120, 0}, {120, 45}, {85, 45}, {85, 70}, {0, 70}}, 6.0);
+  p.holes = {circle_hole({25, 20}, 6.0), circle_hole({100, 22}, 4.0)};
+  return p;
+}
+
+// A different part for the "not tuned on" runs: a plate with a half-round end and a slot-free
+// single hole, frame near its middle.
+Part tab() {
+  Part p;
+  p.outer = {make_segment({-40, -30}, {30, -30}), make_arc({30, 0}, 30, -M_PI / 2, M_PI),
+             make_segment({30, 30}, {-40, 30}), make_segment({-40, 30}, {-40, -30})};
+  p.holes = {circle_hole({-20, 12}, 7.0)};
+  return p;
+}
+
+// 180-degree symmetric: a rectangle with two holes placed symmetrically.
+Part symmetric_plate() {
+  Part p;
+  p.outer = rounded_polygon({{-50, -25}, {50, -25}, {50, 25}, {-50, 25}}, 5.0);
+  p.holes = {circle_hole({-30, 0}, 5.0), circle_hole({30, 0}, 5.0)};
+  return p;
+}
+
+CameraModel overhead() {  // data/cameras/overhead.yaml
+  return look_at_camera(1280, 1024, {0, 0, 1000}, {0, 0}, 0.3, {-0.08, 0.03, 0, 0, 0});
+}
+
+CameraModel tilted() {  // data/cameras/tilted.yaml
+  CameraModel c = look_at_camera(1440, 1080, {60, -250, 900}, {0, 0}, 0.28, {-0.25, 0.12, 0.001, -0.0008, -0.02});
+  c.K(0, 2) += 11.3;
+  c.K(1, 2) -= 7.9;
+  c.K(1, 1) *= 1.002;
+  return c;
+}
+
+struct Stats {
+  double max_xy = 0, max_th = 0, nees_sum = 0;
+  int n = 0;
+};
+
+void run_random(const Part& part, const CameraModel& cam, bool bright, bool clutter, int count, unsigned seed,
+                Stats& st) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(-60, 60), uy(-40, 40), ut(-180, 180);
+  const auto [lo, hi] = bounding_box(part.outer);
+  const Vec2 mid = (lo + hi) / 2;
+  for (int i = 0; i < count; ++i) {
+    // The part's middle lands uniformly in the central 120 x 80 mm of the table.
+    const double th = ut(rng);
+    const Vec2 at = Vec2(ux(rng), uy(rng)) - Eigen::Rotation2Dd(th * M_PI / 180) * mid;
+    const Eigen::Vector3d truth(at.x(), at.y(), th);
+    RenderOptions ro;
+    ro.bright_part = bright;
+    ro.clutter = clutter;
+    ro.seed = seed * 1000 + i;
+    ro.noise_sigma = 3.0;
+    ro.light_gradient = 0.4;
+    ro.blur_px = 1.2;
+    const cv::Mat img = render_part(part, truth, cam, ro);
+    const LocateResult r = locate_part(img, part, cam);
+    EXPECT_FALSE(r.ambiguous) << "pose " << truth.transpose();
+    Eigen::Vector3d e = r.pose - truth;
+    e.z() = std::remainder(e.z(), 360.0);
+    st.max_xy = std::max(st.max_xy, e.head<2>().norm());
+    st.max_th = std::max(st.max_th, std::abs(e.z()));
+    st.nees_sum += e.dot(r.P.ldlt().solve(e));
+    ++st.n;
+    EXPECT_EQ(r.diagnostics.bright_part, bright);
+  }
+}
+
+TEST(Locate, AccurateAtRandomPosesBothPolaritiesTwoCameras) {
+  Stats st;
+  run_random(bracket(), overhead(), true, false, 4, 1, st);
+  run_random(bracket(), overhead(), false, true, 4, 2, st);
+  run_random(tab(), tilted(), true, true, 4, 3, st);
+  run_random(tab(), tilted(), false, false, 4, 4, st);
+  std::printf("max position error %.4f mm, max angle error %.4f deg, mean NEES %.3f over %d\n", st.max_xy,
+              st.max_th, st.nees_sum / st.n, st.n);
+  EXPECT_LE(st.max_xy, 0.2);
+  EXPECT_LE(st.max_th, 0.1);
+}
+
+// NEES over many random poses (both polarities, clutter, two parts, two cameras): the mean of
+// e' P^-1 e must lie in the 95% chi-square interval of a mean of n 3-dof values.
+void expect_nees_in_interval(int per_case) {
+  Stats st;
+  run_random(bracket(), overhead(), true, true, per_case, 11, st);
+  run_random(bracket(), tilted(), false, false, per_case, 12, st);
+  run_random(tab(), overhead(), false, true, per_case, 13, st);
+  run_random(tab(), tilted(), true, false, per_case, 14, st);
+  const double mean = st.nees_sum / st.n;
+  // Wilson-Hilferty approximation of the chi-square quantiles with 3n degrees of freedom.
+  const double k = 3.0 * st.n, z = 1.959964;
+  auto q = [&](double zz) { return k * std::pow(1 - 2 / (9 * k) + zz * std::sqrt(2 / (9 * k)), 3) / st.n; };
+  std::printf("mean NEES %.3f over %d poses, 95%% interval [%.3f, %.3f]; max error %.4f mm %.4f deg\n", mean, st.n,
+              q(-z), q(z), st.max_xy, st.max_th);
+  EXPECT_GT(mean, q(-z));
+  EXPECT_LT(mean, q(z));
+  EXPECT_LE(st.max_xy, 0.2);
+  EXPECT_LE(st.max_th, 0.1);
+}
+
+TEST(Locate, NeesInChiSquareInterval) { expect_nees_in_interval(8); }
+// The 100-pose figure of the report (run with --gtest_also_run_disabled_tests).
+TEST(Locate, DISABLED_NeesOver100Poses) { expect_nees_in_interval(25); }
+
+TEST(Locate, SymmetricPartIsAmbiguous) {
+  const Part part = symmetric_plate();
+  const Eigen::Vector3d truth(12, -8, 33);
+  RenderOptions ro;
+  const LocateResult r = locate_part(render_part(part, truth, overhead(), ro), part, overhead());
+  EXPECT_TRUE(r.ambiguous);
+  ASSERT_EQ(r.candidates.size(), 2u);
+  // Both the true pose and its 180-degree twin are listed, each accurate.
+  bool found[2] = {false, false};
+  for (const auto& c : r.candidates) {
+    for (int k = 0; k < 2; ++k) {
+      const double dth = std::remainder(c.pose.z() - truth.z() - 180.0 * k, 360.0);
+      if ((c.pose.head<2>() - truth.head<2>()).norm() < 0.1 && std::abs(dth) < 0.05) found[k] = true;
+    }
+  }
+  EXPECT_TRUE(found[0] && found[1]);
+}
+
+TEST(Locate, HolesBreakTheOutlineSymmetry) {
+  // The same symmetric outline with one hole moved: the holes decide, no ambiguity.
+  Part part = symmetric_plate();
+  part.holes[1] = circle_hole({30, 8}, 5.0);
+  const Eigen::Vector3d truth(-20, 15, 147);
+  const LocateResult r = locate_part(render_part(part, truth, overhead(), RenderOptions{}), part, overhead());
+  EXPECT_FALSE(r.ambiguous);
+  EXPECT_NEAR(std::remainder(r.pose.z() - truth.z(), 360.0), 0.0, 0.05);
+  EXPECT_LT((r.pose.head<2>() - truth.head<2>()).norm(), 0.1);
+}
+
+void expect_error(const cv::Mat& img, const Part& part, const CameraModel& cam, const std::string& words) {
+  try {
+    locate_part(img, part, cam);
+    ADD_FAILURE() << "no error, expected: " << words;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
+}
+
+TEST(Locate, BadImagesAreClearErrors) {
+  const Part part = bracket();
+  const CameraModel cam = overhead();
+  expect_error(cv::Mat(), part, cam, "empty");
+  expect_error(cv::Mat(1024, 1280, CV_8UC1, cv::Scalar(80)), part, cam, "part not found: no contrast");
+  expect_error(cv::Mat(480, 640, CV_8UC1, cv::Scalar(80)), part, cam, "does not match the camera");
+  // Cut by the border: the part sticks out of the image's right edge (x = 192 mm).
+  expect_error(render_part(part, {150, 0, 0}, cam, RenderOptions{}), part, cam, "cut by the image border");
+  // Not in view at all (only clutter on the table).
+  RenderOptions ro;
+  ro.clutter = true;
+  expect_error(render_part(part, {1000, 0, 0}, cam, ro), part, cam, "part not found");
+  // The wrong part: the tab is not the bracket.
+  expect_error(render_part(tab(), {0, 0, 20}, cam, RenderOptions{}), part, cam, "part not found");
+  // Two parts in view.
+  expect_error(render_parts({part, part}, {{-150, -40, 0}, {100, -60, 90}}, cam, RenderOptions{}), part, cam,
+               "2 part-sized objects");
+}
+
+TEST(Locate, InconsistentCameraIsAnError) {
+  CameraModel cam = overhead();
+  const cv::Mat img = render_part(bracket(), {0, 0, 0}, cam, RenderOptions{});
+  cam.K(0, 0) = 0;
+  expect_error(img, bracket(), cam, "camera:");
+}
+
+TEST(Render, CoverageIsExact) {
+  // Anti-aliasing: the summed coverage equals the projected area to a fraction of a pixel.
+  const CameraModel cam = look_at_camera(640, 480, {0, 0, 500}, {0, 0}, 0.25);  // no distortion
+  RenderOptions ro;
+  ro.blur_px = 0;
+  ro.noise_sigma = 0;
+  ro.light_gradient = 0;
+  ro.part_level = 250;
+  ro.table_level = 0;
+  const Part part = tab();
+  const cv::Mat img = render_part(part, {3.3, -2.1, 17}, cam, ro);
+  const double area_mm2 = std::abs(signed_area(part.outer)) - std::abs(signed_area(part.holes[0]));
+  const double area_px = cv::sum(img)[0] / 250.0;
+  EXPECT_NEAR(area_px * 0.25 * 0.25, area_mm2, 0.5);  // 0.5 mm^2 = 8 px of ~89000
+}
+
+}  // namespace
+}  // namespace sram
