@@ -209,6 +209,7 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   s.start_fraction = r.number("process.start_fraction", s.start_fraction, 0, 1);
   if (s.start_fraction >= 1.0) r.fail_key("process.start_fraction", "key 'process.start_fraction' must be below 1");
   s.robot_repeatability_mm = r.number("robot.repeatability_mm", s.robot_repeatability_mm, 0, 10);
+  s.position_noise_mm = r.number("robot.position_noise_mm", s.position_noise_mm, 0, 10);
 
   s.controller_rate_hz = r.number("controller.rate_hz", s.controller_rate_hz, 0, 1e5, true);
   s.m_a = r.number("controller.m_a", s.m_a, 0, 1e4, true);
@@ -229,6 +230,8 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
     const std::string cam = r.text("camera.file", "");
     s.camera_yaml = fs::path(cam).is_absolute() ? cam : (dir / cam).lexically_normal().string();
   }
+  s.camera_extrinsics_sigma_mm = r.number("camera.extrinsics_sigma_mm", s.camera_extrinsics_sigma_mm, 0, 100);
+  s.camera_extrinsics_sigma_deg = r.number("camera.extrinsics_sigma_deg", s.camera_extrinsics_sigma_deg, 0, 90);
   const double seed = r.number("seed", s.seed, 0, 4294967295.0);
   if (seed != std::floor(seed)) r.fail_key("seed", "key 'seed' must be a whole number");
   s.seed = static_cast<unsigned>(seed);

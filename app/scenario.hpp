@@ -40,7 +40,10 @@ struct Scenario {
   double overlap_mm = 30;                         // path beyond one full lap
   double start_fraction = 0.0;                    // where on the outer loop the lap starts [0, 1)
 
-  double robot_repeatability_mm = 0.0;            // std of Gaussian tool-position noise
+  double robot_repeatability_mm = 0.0;            // std of Gaussian noise on where the tool really is
+  // std (per axis) of the noise on the tool position the robot reports: the measurement noise the
+  // paper's S_i = diag(0.1^2, 0.1^2) mm^2 stands for (kinematic and encoder error, edge roughness).
+  double position_noise_mm = 0.1;
 
   double controller_rate_hz = 1000;
   double m_a = 2, b_a = 300, k_a = 0;             // kg, N s/m, N/m
@@ -54,6 +57,10 @@ struct Scenario {
   double contact_threshold_N = 1.0;               // filtered force that counts as contact
 
   std::string camera_yaml;                        // vision: camera file (resolved), "" = default camera
+  // Uncertainty of the camera-to-robot registration (hand-eye calibration), added to the located
+  // pose's covariance when it seeds SRAM: the image fit alone does not know it.
+  double camera_extrinsics_sigma_mm = 0.1;
+  double camera_extrinsics_sigma_deg = 0.05;
 
   unsigned seed = 1;
 };

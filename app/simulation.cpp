@@ -91,7 +91,9 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   // The same noise for both runs: one generator per noise source, seeded identically.
   std::mt19937_64 force_rng(options.noise_seed);
   std::mt19937_64 robot_rng(options.noise_seed ^ 0x9e3779b97f4a7c15ULL);
+  std::mt19937_64 sensor_rng(options.noise_seed ^ 0x5851f42d4c957f2dULL);
   std::normal_distribution<double> robot_noise(0.0, s.robot_repeatability_mm);
+  std::normal_distribution<double> position_noise(0.0, s.position_noise_mm);
   ContactForceConfig force_cfg;
   force_cfg.stiffness_N_per_m = s.tool_stiffness_N_per_m;
   force_cfg.spindle_rpm = s.spindle_rpm;
@@ -133,6 +135,8 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
 
     Vec2 tool = command + adm.a_mm * axis;
     if (s.robot_repeatability_mm > 0.0) tool += Vec2(robot_noise(robot_rng), robot_noise(robot_rng));
+    Vec2 reported = tool;
+    if (s.position_noise_mm > 0.0) reported += Vec2(position_noise(sensor_rng), position_noise(sensor_rng));
     const double interference = interference_mm(*setup.truth, tool, setup.tool_radius_true_mm);
     const double f_contact = contact_force_N(interference, s.tool_stiffness_N_per_m);
     const double noise = spindle_noise_N(t, force_cfg, force_rng);
@@ -153,6 +157,7 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
       ControllerSample cs;
       cs.t_s = t;
       cs.tool_centre = tool;
+      cs.reported_tool_centre = reported;
       cs.path_point = sample.p;
       cs.path_normal = sample.u_n;
       cs.command_point = command;
@@ -168,7 +173,7 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
 
     adm = admittance_step(adm, adm_step, s.force_desired_N, f_measured, gamma, a_dot_cor);
 
-    if (auto obs = accumulator.push(t, tool, sample.u_n, f_measured)) {
+    if (auto obs = accumulator.push(t, reported, sample.u_n, f_measured)) {
       last_force = obs->obs.force_N;
       result.observation_t_s.push_back(obs->t_s);
       result.observation_log.push_back(obs->obs);

@@ -37,6 +37,7 @@ SimulationSetup prepare_simulation(const Scenario& s, const Part& part);
 struct ControllerSample {
   double t_s;
   Vec2 tool_centre;          // actual, nominal part frame
+  Vec2 reported_tool_centre; // what the robot reports (actual + robot.position_noise_mm)
   Vec2 path_point, path_normal;  // planned (nominal) path sample
   Vec2 command_point, command_normal;  // what the robot was told (corrected path in SRAM runs)
   double normal_force_N;     // contact force without sensor noise

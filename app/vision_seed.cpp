@@ -32,7 +32,11 @@ VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, 
   double dtheta_deg = std::remainder(pose_table[2] - s.nominal_pose[2], 360.0);
   Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
   J.topLeftCorner<2, 2>() = Rt;
-  const Eigen::Matrix3d P = J * P_table * J.transpose();  // nominal frame, mm / deg
+  Eigen::Matrix3d P = J * P_table * J.transpose();  // nominal frame, mm / deg
+  P += Eigen::Vector3d(s.camera_extrinsics_sigma_mm * s.camera_extrinsics_sigma_mm,
+                       s.camera_extrinsics_sigma_mm * s.camera_extrinsics_sigma_mm,
+                       s.camera_extrinsics_sigma_deg * s.camera_extrinsics_sigma_deg)
+           .asDiagonal();
   const double deg = M_PI / 180.0;
   VisionSeed seed;
   seed.rho0 = Vec4(d.x(), d.y(), dtheta_deg * deg, 0.0);

@@ -21,8 +21,9 @@ struct VisionSeed {
 };
 
 /// rho0 and P0 from a located pose of the part frame on the table (x_mm, y_mm, theta_deg) and its
-/// covariance (mm, deg): rho0 = (R_nom^T (t - t_nom), theta - theta_nom, 0), P0 rotated alike,
-/// with the tool-radius prior tool.radius_tolerance_mm^2 for dr.
+/// covariance (mm, deg): rho0 = (R_nom^T (t - t_nom), theta - theta_nom, 0), P0 rotated alike plus
+/// the camera-to-robot registration uncertainty (camera.extrinsics_sigma_*), with the tool-radius
+/// prior tool.radius_tolerance_mm^2 for dr.
 VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, const Eigen::Matrix3d& P_table);
 
 /// The true part frame on the table for rho_true (rad inside): x_mm, y_mm, theta_deg.

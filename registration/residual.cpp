@@ -67,6 +67,13 @@ double effective_radius(const Observation& obs, const Vec4& rho, const ToolModel
   return tool.radius_mm + rho(kDr) - tool.deflection_mm(obs.force_N);
 }
 
+// +1 when the tool centre is outside the (moved) outline, -1 inside. The planned normal u_n points
+// from the tool centre towards the edge, so h = y - cp(y) (from the outline to the tool centre)
+// opposes it outside. The signed distance sign * |h| keeps the residual's sign right when the
+// current estimate puts the tool centre inside the part (a smaller tool on a part shifted towards
+// it), where the unsigned distance has a mirror-image minimum.
+double outside_sign(const Vec2& h, const Vec2& u_n) { return h.dot(u_n) > 0.0 ? -1.0 : 1.0; }
+
 }  // namespace
 
 StateFrame::StateFrame(const Vec4& r) : rho(r) {
@@ -92,7 +99,7 @@ Vec2 residual_error(const Observation& obs, const StateFrame& x, const ToolModel
   if (model == ContactModel::Paper) return x.R * h;
   const double s = h.norm();
   const Vec2 n = s < kTiny ? Vec2(-obs.u_n) : Vec2(h / s);
-  return x.R * (h - effective_radius(obs, x.rho, tool) * n);
+  return x.R * (h - outside_sign(h, obs.u_n) * effective_radius(obs, x.rho, tool) * n);
 }
 
 namespace {
@@ -101,6 +108,8 @@ namespace {
 struct Chain {
   Vec2 w_pt;      // p_t - d
   double r_eff;
+  double rs = 0.0;  // exact model: side sign times r_eff
+  double side = 1.0;
   bool paper;
   Mat24 Jy;       // dy/drho
   FeatureJet fj;
@@ -150,9 +159,11 @@ Chain forward(const Observation& obs, const StateFrame& x, const ToolModel& tool
   }
   // On a line h = n n'(y - p), so N dh = N n n' dy = 0: the unit vector does not turn.
   c.flat = c.unit && feature.kind == Feature::Kind::Line;
-  c.v = h - c.r_eff * c.n;
-  c.Jv = c.flat ? c.Jh : Mat24(c.Jh - c.r_eff * (c.N * c.Jh));
-  c.Jv.col(kDr) -= c.n;
+  c.side = c.unit ? outside_sign(h, obs.u_n) : 1.0;
+  c.rs = c.side * c.r_eff;
+  c.v = h - c.rs * c.n;
+  c.Jv = c.flat ? c.Jh : Mat24(c.Jh - c.rs * (c.N * c.Jh));
+  c.Jv.col(kDr) -= c.side * c.n;
   return c;
 }
 
@@ -188,9 +199,9 @@ Mat4 contracted_hessian(const Chain& c, const StateFrame& x, const Vec2& e, cons
   } else {
     // sum_k wv_k d2v_k = HH(wv - r N wv) - r Jh' Dn(wv) Jh - (dr cross terms), Jh = M Jy.
     const Mat2 Dn = unit_second(c.N, c.n, c.s, wv);
-    const Mat2 X = -c.r_eff * (c.M.transpose() * Dn * c.M);
-    H = h_second(c, x, wv - c.r_eff * (c.N * wv), &X);
-    const Eigen::Matrix<double, 1, 4> cross = wv.transpose() * c.N * c.Jh;
+    const Mat2 X = -c.rs * (c.M.transpose() * Dn * c.M);
+    H = h_second(c, x, wv - c.rs * (c.N * wv), &X);
+    const Eigen::Matrix<double, 1, 4> cross = c.side * (wv.transpose() * c.N * c.Jh);
     H.row(kDr) -= cross;
     H.col(kDr) -= cross.transpose();
   }
@@ -240,7 +251,8 @@ Vec2 contact_point(const Observation& obs, const Vec4& rho, const ToolModel& too
   const Vec2 y = query_point(obs, x, tool, model);
   const Vec2 g = y - closest_point(feature, y);
   const double s = g.norm();
-  const Vec2 n = s < kTiny ? Vec2(-obs.u_n) : Vec2(g / s);
+  // The contact lies on the outward side of the tool centre's closest point.
+  const Vec2 n = s < kTiny ? Vec2(-obs.u_n) : Vec2(outside_sign(g, obs.u_n) * g / s);
   return obs.p_t - r_eff * (x.R * n);
 }
 

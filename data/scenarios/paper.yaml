@@ -1,7 +1,7 @@
 # The paper's Section IV scenario (Lloyd, Irani, Ahmadi: SRAM). Units: mm, deg, N, N/m, Hz, s.
 part:
   dxf: ../parts/paper_part.dxf
-  nominal_pose: {x_mm: 300.0, y_mm: 200.0, theta_deg: 0.0}
+  nominal_pose: {x_mm: -100.0, y_mm: -60.0, theta_deg: 0.0}   # part centred under the camera
 truth:
   rho: [2, 1, 4, -2]          # dx, dy, theta_deg, dr
 prior:
