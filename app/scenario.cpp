@@ -222,6 +222,8 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   s.sigma_a_min_mm = r.number("sram.sigma_a_min_mm", s.sigma_a_min_mm, 0, 1e3, true);
   s.j_a = r.number("sram.j_a", s.j_a, 0, 100, true);
   s.contact_model = r.text("sram.contact_model", s.contact_model, {"paper", "exact"});
+  s.window_observations = static_cast<int>(r.number("sram.window_observations", s.window_observations, 10, 1e7));
+  s.fold_observations = static_cast<int>(r.number("sram.fold_observations", s.fold_observations, 1, 1e7));
   s.compliance_rel_sigma = r.number("sram.compliance_rel_sigma", s.compliance_rel_sigma, -1, 10);
   s.filter_cutoff_hz = r.number("sram.filter_cutoff_hz", s.filter_cutoff_hz, 0, 1e4, true);
   s.contact_threshold_N = r.number("sram.contact_threshold_N", s.contact_threshold_N, 0, 1e4, true);

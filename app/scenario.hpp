@@ -55,6 +55,9 @@ struct Scenario {
   double compliance_rel_sigma = -1;              // consider sigma of 1/k_t; < 0: |tool.stiffness_error|
   double filter_cutoff_hz = 15;                   // anti-alias low-pass of the point accumulator
   double contact_threshold_N = 1.0;               // filtered force that counts as contact
+  // Bounded cost: beyond window + fold observations the oldest `fold` are folded into a prior.
+  int window_observations = 500;
+  int fold_observations = 250;
 
   std::string camera_yaml;                        // vision: camera file (resolved), "" = default camera
   // Uncertainty of the camera-to-robot registration (hand-eye calibration), added to the located

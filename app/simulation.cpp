@@ -10,7 +10,7 @@
 #include "control/admittance_gain.hpp"
 #include "control/path_correction.hpp"
 #include "registration/error.hpp"
-#include "registration/registration.hpp"
+#include "registration/bounded_registration.hpp"
 
 namespace sram::app {
 namespace {
@@ -66,7 +66,10 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   RegistrationConfig rc = registration_config(s);
   rc.rho0 = setup.rho_seed;
   rc.P0 = setup.P_seed;
-  Registration estimator(setup.nominal, rc);
+  BoundedConfig bounded;
+  bounded.window = static_cast<size_t>(s.window_observations);
+  bounded.fold_chunk = static_cast<size_t>(s.fold_observations);
+  BoundedRegistration estimator(setup.nominal, rc, bounded);
 
   AccumulatorConfig acc_cfg;
   acc_cfg.input_rate_hz = s.controller_rate_hz;

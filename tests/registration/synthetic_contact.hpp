@@ -5,6 +5,7 @@
 // tool position touches the outline at exactly one point. Units: mm, rad, N, N/m.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -41,7 +42,6 @@ struct SyntheticJob {
 /// planner would give it).
 inline std::vector<Observation> synthetic_observations(const Loop& nominal, const SyntheticJob& job, size_t n) {
   const Loop truth = transformed(nominal, job.rho_true[kTheta], Vec2(job.rho_true[kDx], job.rho_true[kDy]));
-  const CadModel nominal_model(nominal);
   std::vector<double> lengths;
   double total = 0.0;
   for (const Primitive& p : truth) {
@@ -61,12 +61,17 @@ inline std::vector<Observation> synthetic_observations(const Loop& nominal, cons
     const Vec2 edge = point_at(truth[k], u);
     const Vec2 t = tangent_at(truth[k], u);
     const Vec2 outward(t.y(), -t.x());  // part on the left of a CCW loop
-    const double f_true = job.force_N + job.force_ripple_N * std::sin(0.01 * i);
+    // Period of 2 pi / 0.0137 = 459 observations: not locked to the lap, so the assumed-stiffness
+    // error (proportional to f) does not turn into a fixed shape error around the part.
+    const double f_true = job.force_N + job.force_ripple_N * std::sin(0.0137 * i);
     const double deflection = 1000.0 * f_true / job.stiffness_true_N_per_m;
     Observation o;
     o.p_t = edge + (r_true - deflection) * outward +
             job.position_noise_mm * Vec2(unit(rng), unit(rng));
-    o.u_n = -nominal_model.closest_point(o.p_t).normal;
+    // The planner's normal: the nominal outline's inward normal at the corresponding point
+    // (u_n always points from the tool centre towards the edge, even where the tool centre lies
+    // inside the nominal outline).
+    o.u_n = -(Eigen::Rotation2Dd(-job.rho_true[kTheta]) * outward);
     o.force_N = f_true + job.force_noise_N * unit(rng);
     out.push_back(o);
   }

@@ -1,0 +1,127 @@
+#include "registration/bounded_registration.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <utility>
+
+#include "registration/error.hpp"
+
+namespace sram {
+namespace {
+
+bool positive_definite(const Mat4& m) {
+  if (!m.allFinite()) return false;
+  Eigen::LLT<Mat4> llt(m);
+  return llt.info() == Eigen::Success;
+}
+
+Mat4 symmetric(const Mat4& m) { return 0.5 * (m + m.transpose()); }
+
+Mat4 inverse_spd(const Mat4& m) {
+  Eigen::LLT<Mat4> llt(m);
+  return symmetric(llt.solve(Mat4::Identity()));
+}
+
+}  // namespace
+
+BoundedRegistration::BoundedRegistration(std::shared_ptr<const CadModel> model, RegistrationConfig config,
+                                         BoundedConfig bounded)
+    : model_(std::move(model)), config_(std::move(config)), bounded_(bounded) {
+  if (bounded_.window == 0) throw InputError(located("bounded registration config", 0, "window must be >= 1"));
+  if (bounded_.fold_chunk == 0)
+    throw InputError(located("bounded registration config", 0, "fold_chunk must be >= 1"));
+  window_ = std::make_unique<Registration>(model_, config_);  // validates config_
+  P0_inv_ = inverse_spd(config_.P0);
+  S_inv_ = config_.S.inverse();
+  S_inv_ = 0.5 * (S_inv_ + S_inv_.transpose());
+  A_ = P0_inv_;
+  b_ = P0_inv_ * config_.rho0;
+}
+
+void BoundedRegistration::add(const Observation& obs) { window_->add(obs); }
+
+Vec4 BoundedRegistration::prior_mean() const { return A_.llt().solve(b_); }
+
+void BoundedRegistration::fold() {
+  const std::vector<Observation>& obs = window_->observations();
+  const size_t n = std::min(bounded_.fold_chunk, obs.size());
+  // The correspondences the window holds now (rematched at rho, as the next update would).
+  const std::vector<Feature> features = window_->correspondences();
+  const Vec4 rho_k = window_->rho();
+  const std::vector<Observation> chunk(obs.begin(), obs.begin() + n);
+  const std::vector<Feature> chunk_features(features.begin(), features.begin() + n);
+  const NormalEquations ne = evaluate_cost(chunk, chunk_features, rho_k, rho_k, Mat4::Zero(), S_inv_,
+                                           config_.tool, config_.contact_model, true);
+
+  // Second-order term of the chunk: its full Hessian unless that breaks positive definiteness.
+  Mat4 H_k = symmetric(ne.hessian);
+  if (!positive_definite(A_ + H_k)) H_k = symmetric(ne.information);
+  A_ = symmetric(A_ + H_k);
+  b_ += H_k * rho_k - ne.gradient;
+  I_folded_ += symmetric(ne.information);
+  B_folded_ += ne.gradient_by_compliance;
+  folded_ += n;
+
+  // The window restarts with the folded prior and the observations not folded, at the same rho.
+  RegistrationConfig c = config_;
+  c.P0 = inverse_spd(A_);
+  c.rho0 = prior_mean();
+  auto next = std::make_unique<Registration>(model_, c);
+  for (size_t i = n; i < obs.size(); ++i) next->add(obs[i]);
+  next->set_rho(rho_k);
+  window_ = std::move(next);
+}
+
+UpdateReport BoundedRegistration::update() {
+  while (window_->size() >= bounded_.window + bounded_.fold_chunk) fold();
+  return window_->update();
+}
+
+SolveReport BoundedRegistration::solve(int max_iterations, double tolerance) {
+  while (window_->size() >= bounded_.window + bounded_.fold_chunk) fold();
+  return window_->solve(max_iterations, tolerance);
+}
+
+NormalEquations BoundedRegistration::window_equations() const {
+  return evaluate_cost(window_->observations(), window_->correspondences(), window_->rho(), window_->rho(),
+                       Mat4::Zero(), S_inv_, config_.tool, config_.contact_model, true);
+}
+
+void BoundedRegistration::covariance_parts(Mat4* P, Vec4* HinvB, bool* full_hessian) const {
+  const NormalEquations w = window_equations();
+  const Mat4 H = symmetric(A_ + w.hessian);
+  const Mat4 I = symmetric(P0_inv_ + I_folded_ + w.information);
+  const Vec4 B = B_folded_ + w.gradient_by_compliance;
+  Eigen::LLT<Mat4> llt(H);
+  const bool full = H.allFinite() && llt.info() == Eigen::Success;
+  Mat4 Hinv;
+  if (full) {
+    Hinv = llt.solve(Mat4::Identity());
+    *P = Hinv * I * Hinv;  // Eq. 17
+  } else {
+    llt.compute(I);  // positive definite: P0^-1 plus positive semi-definite terms
+    Hinv = llt.solve(Mat4::Identity());
+    *P = Hinv;
+  }
+  *P = symmetric(*P);
+  *HinvB = Hinv * B;
+  if (full_hessian) *full_hessian = full;
+}
+
+Mat4 BoundedRegistration::covariance(bool* full_hessian) const {
+  Mat4 P;
+  Vec4 HinvB;
+  covariance_parts(&P, &HinvB, full_hessian);
+  return P;
+}
+
+Mat4 BoundedRegistration::honest_covariance(bool* full_hessian) const {
+  Mat4 P;
+  Vec4 HinvB;
+  covariance_parts(&P, &HinvB, full_hessian);
+  const double c = 1000.0 / config_.tool.stiffness_N_per_m;  // mm/N
+  const double sigma_c = config_.stiffness_rel_sigma * c;
+  return P + (sigma_c * sigma_c) * HinvB * HinvB.transpose();
+}
+
+}  // namespace sram
