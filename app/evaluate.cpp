@@ -197,14 +197,9 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
     truth->ideal_mm = 0.5 * s.tool_diameter_mm + rt[kDr] - 1000.0 * s.force_desired_N / s.tool_stiffness_N_per_m;
   }
 
-  const int steps_per_update = std::max(1, static_cast<int>(std::lround(r.path_rate_hz / s.sram_rate_hz)));
-  AccumulatorConfig acc_cfg;
-  acc_cfg.input_rate_hz = r.path_rate_hz;
-  acc_cfg.output_rate_hz = r.path_rate_hz / steps_per_update;
-  acc_cfg.cutoff_hz = s.filter_cutoff_hz;
-  acc_cfg.contact_threshold_N = s.contact_threshold_N;
-  // As the live run (app/simulation.cpp): notch the spindle, never inside the pass band.
-  if (s.spindle_rpm > 0) acc_cfg.stop_hz = std::max(s.spindle_rpm / 60.0, 2.0 * s.filter_cutoff_hz);
+  // The same estimator side as the live run (app/simulation.hpp), at the path stream's rate.
+  const int updates_every = steps_per_update(s, r.path_rate_hz);
+  const AccumulatorConfig acc_cfg = accumulator_config(s, r.path_rate_hz);
   std::optional<PointAccumulator> accumulator;
   try {
     accumulator.emplace(acc_cfg);
@@ -216,18 +211,12 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
   RegistrationConfig rc = registration_config(s);
   rc.rho0 = r.rho_seed;
   rc.P0 = r.P_seed;
-  BoundedConfig bounded;
-  bounded.window = static_cast<size_t>(s.window_observations);
-  bounded.fold_chunk = static_cast<size_t>(s.fold_observations);
-  BoundedRegistration estimator(std::make_shared<CadModel>(d.part.outer), rc, bounded);
-  AdmittanceGainConfig gain_cfg;
-  gain_cfg.sigma_a0_mm = s.sigma_a0_mm;
-  gain_cfg.sigma_a_min_mm = s.sigma_a_min_mm;
-  gain_cfg.j_a = s.j_a;
+  BoundedRegistration estimator(std::make_shared<CadModel>(d.part.outer), rc, bounded_config(s));
+  const AdmittanceGainConfig gain_cfg = admittance_gain_config(s);
 
   // The covariance (for the trace's sigma and the admittance tuning it implies) costs as much as
   // an update and does not change the estimate: it is refreshed at most kTraceCovariances times.
-  const size_t total_updates = (n + steps_per_update - 1) / steps_per_update;
+  const size_t total_updates = (n + updates_every - 1) / updates_every;
   const size_t updates_per_covariance = std::max<size_t>(1, (total_updates + kTraceCovariances - 1) / kTraceCovariances);
   Mat4 P = r.P_seed;
   size_t updates = 0;
@@ -238,7 +227,7 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
       r.observation_t_s.push_back(obs->t_s);
       r.observation_force_N.push_back(obs->obs.force_N);
     }
-    if ((k + 1) % steps_per_update != 0 && k + 1 != n) continue;
+    if ((k + 1) % updates_every != 0 && k + 1 != n) continue;
     const auto t0 = std::chrono::steady_clock::now();
     estimator.update();
     r.update_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());

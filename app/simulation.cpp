@@ -19,6 +19,36 @@ double assumed_stiffness(const Scenario& s) { return s.tool_stiffness_N_per_m * 
 
 }  // namespace
 
+int steps_per_update(const Scenario& s, double input_rate_hz) {
+  return std::max(1, static_cast<int>(std::lround(input_rate_hz / s.sram_rate_hz)));
+}
+
+AccumulatorConfig accumulator_config(const Scenario& s, double input_rate_hz) {
+  AccumulatorConfig c;
+  c.input_rate_hz = input_rate_hz;
+  c.output_rate_hz = input_rate_hz / steps_per_update(s, input_rate_hz);
+  c.cutoff_hz = s.filter_cutoff_hz;
+  c.contact_threshold_N = s.contact_threshold_N;
+  // Notch the spindle frequency, but never ask for a stop band inside the pass band.
+  if (s.spindle_rpm > 0.0) c.stop_hz = std::max(s.spindle_rpm / 60.0, 2.0 * s.filter_cutoff_hz);
+  return c;
+}
+
+BoundedConfig bounded_config(const Scenario& s) {
+  BoundedConfig c;
+  c.window = static_cast<size_t>(s.window_observations);
+  c.fold_chunk = static_cast<size_t>(s.fold_observations);
+  return c;
+}
+
+AdmittanceGainConfig admittance_gain_config(const Scenario& s) {
+  AdmittanceGainConfig c;
+  c.sigma_a0_mm = s.sigma_a0_mm;
+  c.sigma_a_min_mm = s.sigma_a_min_mm;
+  c.j_a = s.j_a;
+  return c;
+}
+
 SimulationSetup prepare_simulation(const Scenario& s, const Part& part) {
   SimulationSetup setup;
   setup.scenario = s;
@@ -60,25 +90,14 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   result.sram = options.sram;
 
   const double dt = 1.0 / s.controller_rate_hz;
-  const int steps_per_update = std::max(1, static_cast<int>(std::lround(s.controller_rate_hz / s.sram_rate_hz)));
-  const double t_update = steps_per_update * dt;
+  const int steps = steps_per_update(s, s.controller_rate_hz);
+  const double t_update = steps * dt;
 
   RegistrationConfig rc = registration_config(s);
   rc.rho0 = setup.rho_seed;
   rc.P0 = setup.P_seed;
-  BoundedConfig bounded;
-  bounded.window = static_cast<size_t>(s.window_observations);
-  bounded.fold_chunk = static_cast<size_t>(s.fold_observations);
-  BoundedRegistration estimator(setup.nominal, rc, bounded);
-
-  AccumulatorConfig acc_cfg;
-  acc_cfg.input_rate_hz = s.controller_rate_hz;
-  acc_cfg.output_rate_hz = s.controller_rate_hz / steps_per_update;
-  acc_cfg.cutoff_hz = s.filter_cutoff_hz;
-  acc_cfg.contact_threshold_N = s.contact_threshold_N;
-  // Notch the spindle frequency, but never ask for a stop band inside the pass band.
-  if (s.spindle_rpm > 0.0) acc_cfg.stop_hz = std::max(s.spindle_rpm / 60.0, 2.0 * s.filter_cutoff_hz);
-  PointAccumulator accumulator(acc_cfg);
+  BoundedRegistration estimator(setup.nominal, rc, bounded_config(s));
+  PointAccumulator accumulator(accumulator_config(s, s.controller_rate_hz));
 
   AdmittanceConfig adm_cfg;
   adm_cfg.m_a_kg = s.m_a;
@@ -86,10 +105,7 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   adm_cfg.k_a_N_per_m = s.k_a;
   const AdmittanceDiscretisation adm_step = discretise(adm_cfg, dt);
   AdmittanceState adm;
-  AdmittanceGainConfig gain_cfg;
-  gain_cfg.sigma_a0_mm = s.sigma_a0_mm;
-  gain_cfg.sigma_a_min_mm = s.sigma_a_min_mm;
-  gain_cfg.j_a = s.j_a;
+  const AdmittanceGainConfig gain_cfg = admittance_gain_config(s);
 
   // The same noise for both runs: one generator per noise source, seeded identically.
   std::mt19937_64 force_rng(options.noise_seed);
@@ -184,7 +200,7 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
       ++result.observations;
     }
 
-    if ((k + 1) % steps_per_update == 0 || k + 1 == n) {
+    if ((k + 1) % steps == 0 || k + 1 == n) {
       if (options.sram) {
         const auto t0 = std::chrono::steady_clock::now();
         estimator.update();

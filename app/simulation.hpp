@@ -11,6 +11,9 @@
 #include <vector>
 
 #include "app/scenario.hpp"
+#include "contact/point_accumulator.hpp"
+#include "control/admittance_gain.hpp"
+#include "registration/bounded_registration.hpp"
 #include "control/path_planner.hpp"
 #include "registration/cad_model.hpp"
 #include "registration/geometry.hpp"
@@ -29,6 +32,14 @@ struct SimulationSetup {
   Vec4 rho_seed = Vec4::Zero();               // the estimator's rho0
   Mat4 P_seed = Mat4::Identity();             // and P0
 };
+
+/// The estimator side of a scenario, shared by the live loop and the offline evaluation so that
+/// both process the same data identically: controller samples per SRAM update at a given input
+/// rate, the point accumulator, the bounded estimator's window, and the gain of Eq. 20.
+int steps_per_update(const Scenario& s, double input_rate_hz);
+AccumulatorConfig accumulator_config(const Scenario& s, double input_rate_hz);
+BoundedConfig bounded_config(const Scenario& s);
+AdmittanceGainConfig admittance_gain_config(const Scenario& s);
 
 /// Builds the setup; the seed (rho0, P0) comes from the scenario's prior (config) unless given.
 SimulationSetup prepare_simulation(const Scenario& s, const Part& part);
