@@ -59,11 +59,7 @@ void add_estimate_command(CLI::App& app) {
     j["contact_model"] = sc.contact_model;
     j["assumed_stiffness_N_per_m"] = reg.config().tool.stiffness_N_per_m;
     j["warnings"] = warnings;
-    for (const std::string& w : warnings) std::fprintf(stderr, "sram: warning: %s\n", w.c_str());
-    if (args->out.empty())
-      std::printf("%s\n", j.dump(2).c_str());
-    else
-      write_json_file(args->out, j);
+    emit_json(j, args->out, warnings);
   });
 }
 

@@ -61,11 +61,7 @@ void add_locate_command(CLI::App& app) {
                         {"iterations", d.iterations},     {"regions", d.regions}};
     j["units"] = {{"pose", "x_mm, y_mm, theta_deg: part frame in the table frame"}, {"P", "mm^2, mm deg, deg^2"}};
     j["warnings"] = warnings;
-    for (const std::string& w : warnings) std::fprintf(stderr, "sram: warning: %s\n", w.c_str());
-    if (args->out.empty())
-      std::printf("%s\n", j.dump(2).c_str());
-    else
-      write_json_file(args->out, j);
+    emit_json(j, args->out, warnings);
   });
 }
 

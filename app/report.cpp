@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -59,5 +60,13 @@ void write_text_file(const std::string& path, const std::string& text) {
 }
 
 void write_json_file(const std::string& path, const nlohmann::json& j) { write_text_file(path, j.dump(2) + "\n"); }
+
+void emit_json(const nlohmann::json& j, const std::string& path, const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings) std::fprintf(stderr, "sram: warning: %s\n", w.c_str());
+  if (path.empty())
+    std::printf("%s\n", j.dump(2).c_str());
+  else
+    write_json_file(path, j);
+}
 
 }  // namespace sram::app

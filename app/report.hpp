@@ -27,5 +27,7 @@ double nees(const Vec4& error, const Mat4& P);
 /// Writes text to a file, creating its folder; throws InputError naming the path on failure.
 void write_text_file(const std::string& path, const std::string& text);
 void write_json_file(const std::string& path, const nlohmann::json& j);
+/// Prints warnings to stderr, then the JSON to stdout, or to `path` when it is not empty.
+void emit_json(const nlohmann::json& j, const std::string& path, const std::vector<std::string>& warnings);
 
 }  // namespace sram::app

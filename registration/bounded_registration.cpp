@@ -87,41 +87,22 @@ NormalEquations BoundedRegistration::window_equations() const {
                        Mat4::Zero(), S_inv_, config_.tool, config_.contact_model, true);
 }
 
-void BoundedRegistration::covariance_parts(Mat4* P, Vec4* HinvB, bool* full_hessian) const {
+Covariance BoundedRegistration::covariance_parts() const {
   const NormalEquations w = window_equations();
-  const Mat4 H = symmetric(A_ + w.hessian);
-  const Mat4 I = symmetric(P0_inv_ + I_folded_ + w.information);
-  const Vec4 B = B_folded_ + w.gradient_by_compliance;
-  Eigen::LLT<Mat4> llt(H);
-  const bool full = H.allFinite() && llt.info() == Eigen::Success;
-  Mat4 Hinv;
-  if (full) {
-    Hinv = llt.solve(Mat4::Identity());
-    *P = Hinv * I * Hinv;  // Eq. 17
-  } else {
-    llt.compute(I);  // positive definite: P0^-1 plus positive semi-definite terms
-    Hinv = llt.solve(Mat4::Identity());
-    *P = Hinv;
-  }
-  *P = symmetric(*P);
-  *HinvB = Hinv * B;
-  if (full_hessian) *full_hessian = full;
+  return covariance_eq17(symmetric(A_ + w.hessian), symmetric(P0_inv_ + I_folded_ + w.information),
+                         B_folded_ + w.gradient_by_compliance);
 }
 
 Mat4 BoundedRegistration::covariance(bool* full_hessian) const {
-  Mat4 P;
-  Vec4 HinvB;
-  covariance_parts(&P, &HinvB, full_hessian);
-  return P;
+  const Covariance c = covariance_parts();
+  if (full_hessian) *full_hessian = c.full_hessian;
+  return c.P;
 }
 
 Mat4 BoundedRegistration::honest_covariance(bool* full_hessian) const {
-  Mat4 P;
-  Vec4 HinvB;
-  covariance_parts(&P, &HinvB, full_hessian);
-  const double c = 1000.0 / config_.tool.stiffness_N_per_m;  // mm/N
-  const double sigma_c = config_.stiffness_rel_sigma * c;
-  return P + (sigma_c * sigma_c) * HinvB * HinvB.transpose();
+  const Covariance c = covariance_parts();
+  if (full_hessian) *full_hessian = c.full_hessian;
+  return with_stiffness_consider(c, config_.tool, config_.stiffness_rel_sigma);
 }
 
 }  // namespace sram

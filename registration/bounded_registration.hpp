@@ -74,7 +74,7 @@ class BoundedRegistration {
   void fold();
   // Window terms (no prior) at the window's rho, with its current correspondences.
   NormalEquations window_equations() const;
-  void covariance_parts(Mat4* P, Vec4* HinvB, bool* full_hessian) const;
+  Covariance covariance_parts() const;
 
   std::shared_ptr<const CadModel> model_;
   RegistrationConfig config_;   // the caller's: rho0, P0 are the original prior

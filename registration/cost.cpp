@@ -1,5 +1,7 @@
 #include "registration/cost.hpp"
 
+#include <Eigen/Cholesky>
+
 namespace sram {
 
 void add_prior(const Vec4& rho, const Vec4& rho0, const Mat4& P0_inv, NormalEquations* ne) {
@@ -52,6 +54,29 @@ NormalEquations evaluate_cost(const std::vector<Observation>& obs, const std::ve
     }
   }
   return ne;
+}
+
+Covariance covariance_eq17(const Mat4& H, const Mat4& information, const Vec4& gradient_by_compliance) {
+  Covariance c;
+  Eigen::LLT<Mat4> llt(H);
+  c.full_hessian = H.allFinite() && llt.info() == Eigen::Success;
+  Mat4 Hinv;
+  if (c.full_hessian) {
+    Hinv = llt.solve(Mat4::Identity());
+    c.P = Hinv * information * Hinv;  // Eq. 17
+  } else {
+    llt.compute(information);  // positive definite: P0^-1 plus positive semi-definite terms
+    Hinv = llt.solve(Mat4::Identity());
+    c.P = Hinv;  // Eq. 17 with H = information reduces to its inverse
+  }
+  c.P = 0.5 * (c.P + c.P.transpose());
+  c.compliance_sensitivity = Hinv * gradient_by_compliance;
+  return c;
+}
+
+Mat4 with_stiffness_consider(const Covariance& c, const ToolModel& tool, double compliance_rel_sigma) {
+  const double sigma_c = compliance_rel_sigma * 1000.0 / tool.stiffness_N_per_m;  // mm/N
+  return c.P + (sigma_c * sigma_c) * c.compliance_sensitivity * c.compliance_sensitivity.transpose();
 }
 
 }  // namespace sram

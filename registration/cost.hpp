@@ -38,4 +38,17 @@ NormalEquations evaluate_cost(const std::vector<Observation>& obs, const std::ve
                               const Vec4& rho, const Vec4& rho0, const Mat4& P0_inv, const Mat2& S_inv,
                               const ToolModel& tool, ContactModel model, bool with_hessian = true);
 
+/// Eq. 17, P = H^-1 I H^-1 with the full Hessian H and the information I = P0^-1 + sum J' S^-1 J.
+/// When H is not positive definite, Eq. 17 with the Gauss-Newton Hessian (H = I), i.e. I^-1.
+struct Covariance {
+  Mat4 P = Mat4::Identity();
+  Vec4 compliance_sensitivity = Vec4::Zero();  // H^-1 B: how rho moves per mm/N of compliance
+  bool full_hessian = true;
+};
+Covariance covariance_eq17(const Mat4& H, const Mat4& information, const Vec4& gradient_by_compliance);
+
+/// P plus the stiffness consider term (H^-1 B) sigma_c^2 (H^-1 B)' with sigma_c the 1-sigma of
+/// the assumed compliance c = 1000 / k_t mm/N: compliance_rel_sigma * c.
+Mat4 with_stiffness_consider(const Covariance& c, const ToolModel& tool, double compliance_rel_sigma);
+
 }  // namespace sram

@@ -229,41 +229,24 @@ SolveReport Registration::solve(int max_iterations, double tolerance) {
   return report;
 }
 
-void Registration::covariance_parts(Mat4* P, Vec4* HinvB, bool* full_hessian) const {
+Covariance Registration::covariance_parts() const {
   const StateFrame x(rho_);
   std::vector<Match> matches = matches_;
   match(x, &matches);
   const NormalEquations ne = equations(x, matches);
-  Eigen::LLT<Mat4> llt(ne.hessian);
-  bool full = llt.info() == Eigen::Success && ne.hessian.allFinite();
-  Mat4 Hinv;
-  if (full) {
-    Hinv = llt.solve(Mat4::Identity());
-    *P = Hinv * ne.information * Hinv;  // Eq. 17
-  } else {
-    llt.compute(ne.information);
-    Hinv = llt.solve(Mat4::Identity());
-    *P = Hinv;  // Eq. 17 with H = information reduces to its inverse
-  }
-  *P = 0.5 * (*P + P->transpose());
-  *HinvB = Hinv * ne.gradient_by_compliance;
-  if (full_hessian) *full_hessian = full;
+  return covariance_eq17(ne.hessian, ne.information, ne.gradient_by_compliance);
 }
 
 Mat4 Registration::covariance(bool* full_hessian) const {
-  Mat4 P;
-  Vec4 HinvB;
-  covariance_parts(&P, &HinvB, full_hessian);
-  return P;
+  const Covariance c = covariance_parts();
+  if (full_hessian) *full_hessian = c.full_hessian;
+  return c.P;
 }
 
 Mat4 Registration::honest_covariance(bool* full_hessian) const {
-  Mat4 P;
-  Vec4 HinvB;
-  covariance_parts(&P, &HinvB, full_hessian);
-  const double c = 1000.0 / config_.tool.stiffness_N_per_m;  // mm/N
-  const double sigma_c = config_.stiffness_rel_sigma * c;
-  return P + (sigma_c * sigma_c) * HinvB * HinvB.transpose();
+  const Covariance c = covariance_parts();
+  if (full_hessian) *full_hessian = c.full_hessian;
+  return with_stiffness_consider(c, config_.tool, config_.stiffness_rel_sigma);
 }
 
 double Registration::cost() const {

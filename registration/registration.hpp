@@ -92,7 +92,7 @@ class Registration {
   NormalEquations equations(const StateFrame& x, const std::vector<Match>& matches) const;
   double cost_at(const StateFrame& x, const std::vector<Match>& matches) const;
   // Covariance pieces at rho_: P (Eq. 17) and H^-1 B.
-  void covariance_parts(Mat4* P, Vec4* HinvB, bool* full_hessian) const;
+  Covariance covariance_parts() const;
 
   std::shared_ptr<const CadModel> model_;
   RegistrationConfig config_;
