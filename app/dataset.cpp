@@ -36,66 +36,7 @@ void append(std::string& out, const char* format, ...) {
   out.append(buf, static_cast<size_t>(std::max(0, std::min<int>(n, sizeof buf - 1))));
 }
 
-template <size_t N>
-void emit_list(YAML::Emitter& e, const char* key, const std::array<double, N>& v) {
-  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-  for (double x : v) e << x;
-  e << YAML::EndSeq;
-}
-
 }  // namespace
-
-std::string scenario_yaml(const Scenario& s) {
-  YAML::Emitter e;
-  e.SetDoublePrecision(17);
-  e << YAML::BeginMap;
-  e << YAML::Key << "part" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "dxf" << YAML::Value << s.part_dxf;
-  if (s.part_index >= 0) e << YAML::Key << "index" << YAML::Value << s.part_index;
-  e << YAML::Key << "nominal_pose" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x_mm"
-    << YAML::Value << s.nominal_pose[0] << YAML::Key << "y_mm" << YAML::Value << s.nominal_pose[1] << YAML::Key
-    << "theta_deg" << YAML::Value << s.nominal_pose[2] << YAML::EndMap;
-  e << YAML::EndMap;
-  e << YAML::Key << "truth" << YAML::Value << YAML::BeginMap;
-  emit_list(e, "rho", s.truth_rho);
-  e << YAML::EndMap;
-  e << YAML::Key << "prior" << YAML::Value << YAML::BeginMap << YAML::Key << "source" << YAML::Value << s.prior_source;
-  emit_list(e, "rho0", s.prior_rho0);
-  emit_list(e, "P0_sigma", s.prior_P0_sigma);
-  e << YAML::EndMap;
-  e << YAML::Key << "tool" << YAML::Value << YAML::BeginMap << YAML::Key << "diameter_mm" << YAML::Value
-    << s.tool_diameter_mm << YAML::Key << "stiffness_N_per_m" << YAML::Value << s.tool_stiffness_N_per_m << YAML::Key
-    << "stiffness_error" << YAML::Value << s.tool_stiffness_error << YAML::Key << "radius_tolerance_mm"
-    << YAML::Value << s.tool_radius_tolerance_mm << YAML::EndMap;
-  e << YAML::Key << "process" << YAML::Value << YAML::BeginMap << YAML::Key << "force_desired_N" << YAML::Value
-    << s.force_desired_N << YAML::Key << "feed_mm_per_s" << YAML::Value << s.feed_mm_per_s << YAML::Key
-    << "spindle_rpm" << YAML::Value << s.spindle_rpm << YAML::Key << "noise_amplitude_N" << YAML::Value
-    << s.noise_amplitude_N << YAML::Key << "white_noise_N" << YAML::Value << s.white_noise_N << YAML::Key
-    << "lead_in_mm" << YAML::Value << s.lead_in_mm << YAML::Key << "overlap_mm" << YAML::Value << s.overlap_mm
-    << YAML::Key << "start_fraction" << YAML::Value << s.start_fraction << YAML::EndMap;
-  e << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "repeatability_mm" << YAML::Value
-    << s.robot_repeatability_mm << YAML::Key << "position_noise_mm" << YAML::Value << s.position_noise_mm
-    << YAML::EndMap;
-  e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap << YAML::Key << "rate_hz" << YAML::Value
-    << s.controller_rate_hz << YAML::Key << "m_a" << YAML::Value << s.m_a << YAML::Key << "b_a" << YAML::Value
-    << s.b_a << YAML::Key << "k_a" << YAML::Value << s.k_a << YAML::EndMap;
-  e << YAML::Key << "sram" << YAML::Value << YAML::BeginMap << YAML::Key << "rate_hz" << YAML::Value
-    << s.sram_rate_hz;
-  emit_list(e, "S_sigma_mm", s.S_sigma_mm);
-  e << YAML::Key << "sigma_a0_mm" << YAML::Value << s.sigma_a0_mm << YAML::Key << "sigma_a_min_mm" << YAML::Value
-    << s.sigma_a_min_mm << YAML::Key << "j_a" << YAML::Value << s.j_a << YAML::Key << "contact_model"
-    << YAML::Value << s.contact_model << YAML::Key << "window_observations" << YAML::Value << s.window_observations
-    << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
-    << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
-    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::EndMap;
-  e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-  if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
-  e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
-    << "extrinsics_sigma_deg" << YAML::Value << s.camera_extrinsics_sigma_deg << YAML::EndMap;
-  e << YAML::Key << "seed" << YAML::Value << s.seed;
-  e << YAML::EndMap;
-  return std::string(e.c_str()) + "\n";
-}
 
 void record_dataset(const SimulationReport& report, const std::string& dir_in) {
   const SimulationSetup& setup = report.setup;

@@ -29,9 +29,5 @@ namespace sram::app {
 /// with a recorder at the controller rate). Throws InputError naming the file it cannot write.
 void record_dataset(const SimulationReport& report, const std::string& dir);
 
-/// The scenario as YAML text with every key of Scenario (full double precision), so that
-/// load_scenario of the text gives the same scenario back. part.dxf and camera.file are written
-/// as given in s.part_dxf and s.camera_yaml.
-std::string scenario_yaml(const Scenario& s);
 
 }  // namespace sram::app

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <random>
@@ -96,7 +97,12 @@ nlohmann::json run_json(const MonteCarloRun& r) {
           {"path_error_rms_mm", {{"nominal", r.path_error_rms_nominal_mm}, {"sram", r.path_error_rms_sram_mm}}}};
 }
 
-double median(std::vector<double> v) { return percentiles(std::move(v)).median; }
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 // Aggregates of the contract from the per-run records (in contract units).
 nlohmann::json aggregate(const nlohmann::json& runs) {
@@ -107,16 +113,16 @@ nlohmann::json aggregate(const nlohmann::json& runs) {
   std::vector<double> nominal, sram;
   for (const auto& r : runs) {
     for (int i = 0; i < 4; ++i) {
-      const double e = r["error_final"][i].is_null() ? std::nan("") : r["error_final"][i].get<double>();
+      const double e = r.at("error_final").at(i).is_null() ? std::nan("") : r.at("error_final").at(i).get<double>();
       sq[i] += e * e;
     }
-    if (!r["nees_final"].is_null()) {
-      nees_sum += r["nees_final"].get<double>();
+    if (!r.at("nees_final").is_null()) {
+      nees_sum += r.at("nees_final").get<double>();
       ++nees_count;
     }
-    converged += r["converged"].get<bool>() ? 1 : 0;
-    nominal.push_back(r["path_error_rms_mm"]["nominal"].get<double>());
-    sram.push_back(r["path_error_rms_mm"]["sram"].get<double>());
+    converged += r.at("converged").get<bool>() ? 1 : 0;
+    nominal.push_back(r.at("path_error_rms_mm").at("nominal").get<double>());
+    sram.push_back(r.at("path_error_rms_mm").at("sram").get<double>());
   }
   nlohmann::json j;
   j["runs"] = n;
@@ -138,7 +144,16 @@ nlohmann::json montecarlo_json(const Scenario& s, int runs_total, unsigned base_
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : runs) list.push_back(run_json(r));
   nlohmann::json j = aggregate(list);
+  // Everything that defines the study, so that shards run with other settings do not merge: the
+  // resolved scenario without what varies per run (truth, seed).
+  Scenario settings = s;
+  settings.truth_rho = Scenario().truth_rho;
+  settings.seed = 0;
+  settings.path.clear();  // machines may hold the files at other paths: compare the names
+  settings.part_dxf = std::filesystem::path(s.part_dxf).filename().string();
+  settings.camera_yaml = std::filesystem::path(s.camera_yaml).filename().string();
   j["study"] = {{"scenario", s.name}, {"runs", runs_total}, {"seed", base_seed},
+                {"settings", scenario_yaml(settings)},
                 {"shard", std::to_string(shard_k) + "/" + std::to_string(shard_m)}};
   j["run_list"] = list;
   return j;
@@ -161,14 +176,29 @@ nlohmann::json merge_montecarlo(const std::vector<std::string>& files) {
     nlohmann::json study = j["study"];
     study.erase("shard");
     if (first_study.is_null()) first_study = study;
-    if (study != first_study) throw InputError(located(f, 0, "belongs to another study: " + study.dump() + " vs " + first_study.dump()));
-    for (const auto& r : j["run_list"]) {
-      const int idx = r["index"].get<int>();
-      if (!seen.insert(idx).second) throw InputError(located(f, 0, "run " + std::to_string(idx) + " appears in two shards"));
-      all.push_back(r);
+    if (study != first_study) {
+      std::string what;
+      for (const char* key : {"scenario", "runs", "seed", "settings"})
+        if (study.value(key, nlohmann::json()) != first_study.value(key, nlohmann::json())) what += std::string(what.empty() ? "" : ", ") + key;
+      throw InputError(located(f, 0, "belongs to another study than " + files.front() + " (differs in: " + what + ")"));
+    }
+    try {
+      for (const auto& r : j.at("run_list")) {
+        const int idx = r.at("index").get<int>();
+        if (!seen.insert(idx).second) throw InputError(located(f, 0, "run " + std::to_string(idx) + " appears in two shards"));
+        aggregate(nlohmann::json::array({r}));  // every field a record needs, checked here
+        all.push_back(r);
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(located(f, 0, std::string("malformed run record: ") + e.what()));
     }
   }
-  const int total = first_study["runs"].get<int>();
+  int total = 0;
+  try {
+    total = first_study.at("runs").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(located(files.front(), 0, std::string("malformed study: ") + e.what()));
+  }
   if (static_cast<int>(all.size()) != total)
     throw InputError(located(files.back(), 0, "shards hold " + std::to_string(all.size()) + " of " + std::to_string(total) + " runs"));
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a["index"] < b["index"]; });

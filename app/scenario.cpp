@@ -26,14 +26,17 @@ std::vector<std::string> split_key(const std::string& key) {
   return parts;
 }
 
-// yaml-cpp's operator[] on a non-const node inserts; walk a clone with const access instead.
+// Walks with const access and rebinding (reset), so that nothing is inserted into the tree and the
+// nodes keep their line marks for the error messages (a YAML::Clone loses them).
 YAML::Node find(const YAML::Node& root, const std::string& key) {
-  YAML::Node node = YAML::Clone(root);
+  YAML::Node node;
+  node.reset(root);
   for (const std::string& part : split_key(key)) {
     if (!node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    YAML::Node child = node[part];
+    const YAML::Node& parent = node;
+    const YAML::Node child = parent[part];
     if (!child.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
-    node = child;
+    node.reset(child);
   }
   return node;
 }
@@ -65,12 +68,14 @@ void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::
 // Typed, range-checked access to the merged YAML tree; every error names the file, line and key.
 class Reader {
  public:
-  Reader(YAML::Node root, std::string file) : root_(std::move(root)), file_(std::move(file)) {}
+  Reader(YAML::Node root, std::string file, std::set<std::string> overridden)
+      : root_(std::move(root)), file_(std::move(file)), overridden_(std::move(overridden)) {}
 
   bool has(const std::string& key) { known_.insert(key); return find(root_, key).IsDefined(); }
 
   double number(const std::string& key, double fallback, double lo, double hi, bool lo_open = false) {
     known_.insert(key);
+    key_ = key;
     const YAML::Node n = find(root_, key);
     if (!n.IsDefined() || n.IsNull()) return fallback;
     const double v = scalar(n, key);
@@ -86,6 +91,7 @@ class Reader {
   std::array<double, N> numbers(const std::string& key, const std::array<double, N>& fallback, double lo, double hi,
                                 bool lo_open = false) {
     known_.insert(key);
+    key_ = key;
     const YAML::Node n = find(root_, key);
     if (!n.IsDefined() || n.IsNull()) return fallback;
     if (!n.IsSequence() || n.size() != N)
@@ -105,6 +111,7 @@ class Reader {
 
   std::string text(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed = {}) {
     known_.insert(key);
+    key_ = key;
     const YAML::Node n = find(root_, key);
     if (!n.IsDefined() || n.IsNull()) return fallback;
     if (!n.IsScalar()) fail(n, "key '" + key + "' must be a string");
@@ -117,10 +124,15 @@ class Reader {
     return v;
   }
 
+  // A value given with --set has no line in the file: say where it came from instead.
   void fail(const YAML::Node& n, const std::string& what) const {
+    if (overridden_.count(key_)) throw InputError(located(file_, 0, what + " (given with --set)"));
     throw InputError(located(file_, n.Mark().is_null() ? 0 : n.Mark().line + 1, what));
   }
-  void fail_key(const std::string& key, const std::string& what) { fail(find(root_, key), what); }
+  void fail_key(const std::string& key, const std::string& what) {
+    key_ = key;
+    fail(find(root_, key), what);
+  }
 
   const std::set<std::string>& known() const { return known_; }
 
@@ -137,10 +149,71 @@ class Reader {
 
   YAML::Node root_;
   std::string file_;
+  std::set<std::string> overridden_;
   std::set<std::string> known_;
+  std::string key_;  // the key being read, for fail()
 };
 
+template <size_t N>
+void emit_list(YAML::Emitter& e, const char* key, const std::array<double, N>& v) {
+  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double x : v) e << x;
+  e << YAML::EndSeq;
+}
+
 }  // namespace
+
+std::string scenario_yaml(const Scenario& s) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  e << YAML::Key << "part" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "dxf" << YAML::Value << s.part_dxf;
+  if (s.part_index >= 0) e << YAML::Key << "index" << YAML::Value << s.part_index;
+  e << YAML::Key << "nominal_pose" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x_mm"
+    << YAML::Value << s.nominal_pose[0] << YAML::Key << "y_mm" << YAML::Value << s.nominal_pose[1] << YAML::Key
+    << "theta_deg" << YAML::Value << s.nominal_pose[2] << YAML::EndMap;
+  e << YAML::EndMap;
+  e << YAML::Key << "truth" << YAML::Value << YAML::BeginMap;
+  emit_list(e, "rho", s.truth_rho);
+  e << YAML::EndMap;
+  e << YAML::Key << "prior" << YAML::Value << YAML::BeginMap << YAML::Key << "source" << YAML::Value << s.prior_source;
+  emit_list(e, "rho0", s.prior_rho0);
+  emit_list(e, "P0_sigma", s.prior_P0_sigma);
+  e << YAML::EndMap;
+  e << YAML::Key << "tool" << YAML::Value << YAML::BeginMap << YAML::Key << "diameter_mm" << YAML::Value
+    << s.tool_diameter_mm << YAML::Key << "stiffness_N_per_m" << YAML::Value << s.tool_stiffness_N_per_m << YAML::Key
+    << "stiffness_error" << YAML::Value << s.tool_stiffness_error << YAML::Key << "radius_tolerance_mm"
+    << YAML::Value << s.tool_radius_tolerance_mm << YAML::EndMap;
+  e << YAML::Key << "process" << YAML::Value << YAML::BeginMap << YAML::Key << "force_desired_N" << YAML::Value
+    << s.force_desired_N << YAML::Key << "feed_mm_per_s" << YAML::Value << s.feed_mm_per_s << YAML::Key
+    << "spindle_rpm" << YAML::Value << s.spindle_rpm << YAML::Key << "noise_amplitude_N" << YAML::Value
+    << s.noise_amplitude_N << YAML::Key << "white_noise_N" << YAML::Value << s.white_noise_N << YAML::Key
+    << "lead_in_mm" << YAML::Value << s.lead_in_mm << YAML::Key << "overlap_mm" << YAML::Value << s.overlap_mm
+    << YAML::Key << "start_fraction" << YAML::Value << s.start_fraction << YAML::EndMap;
+  e << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "repeatability_mm" << YAML::Value
+    << s.robot_repeatability_mm << YAML::Key << "position_noise_mm" << YAML::Value << s.position_noise_mm
+    << YAML::EndMap;
+  e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap << YAML::Key << "rate_hz" << YAML::Value
+    << s.controller_rate_hz << YAML::Key << "m_a" << YAML::Value << s.m_a << YAML::Key << "b_a" << YAML::Value
+    << s.b_a << YAML::Key << "k_a" << YAML::Value << s.k_a << YAML::EndMap;
+  e << YAML::Key << "sram" << YAML::Value << YAML::BeginMap << YAML::Key << "rate_hz" << YAML::Value
+    << s.sram_rate_hz;
+  emit_list(e, "S_sigma_mm", s.S_sigma_mm);
+  e << YAML::Key << "sigma_a0_mm" << YAML::Value << s.sigma_a0_mm << YAML::Key << "sigma_a_min_mm" << YAML::Value
+    << s.sigma_a_min_mm << YAML::Key << "j_a" << YAML::Value << s.j_a << YAML::Key << "contact_model"
+    << YAML::Value << s.contact_model << YAML::Key << "window_observations" << YAML::Value << s.window_observations
+    << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
+    << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
+    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::EndMap;
+  e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
+  if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
+  e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
+    << "extrinsics_sigma_deg" << YAML::Value << s.camera_extrinsics_sigma_deg << YAML::EndMap;
+  e << YAML::Key << "seed" << YAML::Value << s.seed;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
 
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides) {
   if (!fs::is_regular_file(yaml_path)) throw InputError(located(yaml_path, 0, "cannot open scenario file"));
@@ -159,19 +232,21 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   for (const std::string& o : overrides) {
     const size_t eq = o.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw InputError("--set '" + o + "': expected dotted.key=value");
+      throw InputError(located(yaml_path, 0, "--set '" + o + "': expected dotted.key=value"));
     const std::string key = o.substr(0, eq);
     YAML::Node value;
     try {
       value = YAML::Load(o.substr(eq + 1));
     } catch (const YAML::Exception& e) {
-      throw InputError("--set '" + o + "': value is not valid YAML: " + e.msg);
+      throw InputError(located(yaml_path, 0, "--set '" + o + "': value is not valid YAML: " + e.msg));
     }
     set_key(root, key, value);
     set_keys[key] = 0;
   }
 
-  Reader r(root, yaml_path);
+  std::set<std::string> overridden;
+  for (const auto& [key, line] : set_keys) overridden.insert(key);
+  Reader r(root, yaml_path, overridden);
   Scenario s;
   s.path = yaml_path;
   s.name = fs::path(yaml_path).stem().string();
@@ -260,7 +335,7 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
 
   for (const auto& [key, line] : set_keys)
     if (!r.known().count(key) && key != "part.nominal_pose" && key != "name")
-      throw InputError("--set '" + key + "': unknown scenario key");
+      throw InputError(located(yaml_path, 0, "--set '" + key + "': unknown scenario key"));
   for (const auto& [key, line] : file_keys)
     if (!r.known().count(key) && key != "name")
       std::fprintf(stderr, "sram: warning: %s\n", located(yaml_path, line, "unknown key '" + key + "' ignored").c_str());

@@ -72,6 +72,11 @@ struct Scenario {
 /// checks every value. Throws InputError naming the file and the key on any problem.
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides = {});
 
+/// The scenario as YAML text with every key of Scenario (full double precision), so that
+/// load_scenario of the text gives the same scenario back. part.dxf and camera.file are written
+/// as given in s.part_dxf and s.camera_yaml.
+std::string scenario_yaml(const Scenario& s);
+
 /// The estimator's configuration implied by the scenario (assumed k_t, P0, S_i, model; rad inside).
 RegistrationConfig registration_config(const Scenario& s);
 
