@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -30,6 +31,7 @@ Vec4 draw_truth(const Scenario& s, unsigned seed) {
 
 std::vector<MonteCarloRun> run_montecarlo(const Scenario& s, const Part& part, int runs, unsigned base_seed,
                                           int shard_k, int shard_m, int jobs, bool show_progress) {
+  show_progress = show_progress && isatty(fileno(stderr));  // a log file gets no \r progress
   std::vector<int> mine;
   for (int i = 0; i < runs; ++i)
     if (i % shard_m == shard_k - 1) mine.push_back(i);

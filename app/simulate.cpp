@@ -1,6 +1,7 @@
 #include "app/simulate.hpp"
 
 #include <cstdio>
+#include <unistd.h>
 #include <sstream>
 
 #include "app/sim_figures.hpp"
@@ -12,6 +13,7 @@ namespace sram::app {
 SimulationReport simulate(const Scenario& s, const Part& part, bool show_progress) {
   SimulationReport r;
   r.setup = prepare_simulation(s, part);
+  show_progress = show_progress && isatty(fileno(stderr));  // a log file gets no \r progress
   if (s.prior_source == "vision") seed_from_vision(r.setup);
   int last_percent = -1;
   auto progress = [&](const char* which, double f) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "registration/dxf.hpp"
 #include "registration/error.hpp"
@@ -130,6 +131,8 @@ TEST(Loops, BranchDuplicateAndSelfIntersectionAreErrors) {
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
+  // The third-party drawings live in ../shared beside the checkout (as in CI); say so if not.
+  if (!in) throw std::runtime_error("cannot open " + path + " (is ../shared beside the checkout?)");
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
