@@ -151,8 +151,8 @@ void expect_nees_in_interval(int per_case) {
 }
 
 TEST(Locate, NeesInChiSquareInterval) { expect_nees_in_interval(8); }
-// The 100-pose figure of the report (run with --gtest_also_run_disabled_tests).
-TEST(Locate, DISABLED_NeesOver100Poses) { expect_nees_in_interval(25); }
+// The figure: 100 random poses (about 5 s).
+TEST(Locate, NeesOver100Poses) { expect_nees_in_interval(25); }
 
 TEST(Locate, SymmetricPartIsAmbiguous) {
   const Part part = symmetric_plate();
