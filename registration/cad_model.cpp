@@ -17,6 +17,8 @@ struct CadModel::Index {
   std::vector<int> piece;          // primitive of each sample
   std::vector<double> half_step;   // h/2 of each primitive
   std::vector<double> clearance;   // per primitive, see clearance()
+  std::vector<Vec2> circle_centre; // a circle around each primitive (its bounding box's)
+  std::vector<double> circle_radius;
   Vec2 origin = Vec2::Zero();      // samples are stored in float relative to this
   double float_slack = 0.0;        // bound on the float rounding of stored distances
   double max_half_step = 0.0;
@@ -46,6 +48,11 @@ CadModel::CadModel(Loop contour, double spacing_mm)
       ix.piece.push_back(i);
       ix.cloud->push_back(ix.to_pcl(p));
     }
+  }
+  for (const Primitive& p : contour_) {
+    const auto b = bounding_box(Loop{p});
+    ix.circle_centre.push_back(0.5 * (b.first + b.second));
+    ix.circle_radius.push_back(0.5 * (b.second - b.first).norm());
   }
   // Coordinates up to `extent` stored in float are off by <= extent * 2^-24 per axis.
   const double extent = (box.second - box.first).norm() + 1.0;
@@ -107,16 +114,24 @@ ClosestPoint CadModel::closest_point(const Vec2& q) const {
   const double ds = (ix.samples[idx[0]] - q).norm();
   // The query's own float rounding adds |q - origin| * 2^-24 per axis.
   const double slack = ix.float_slack + 4.0 * (q - ix.origin).norm() * 6e-8 + 1e-9;
-  const double radius = ds + ix.max_half_step + slack;
-  std::vector<int> near;
-  std::vector<float> nd2;
-  ix.tree.radiusSearch(qp, radius, near, nd2);
   std::vector<int> cand;
-  cand.reserve(near.size());
-  for (int s : near) cand.push_back(ix.piece[s]);
-  cand.push_back(ix.piece[idx[0]]);
-  std::sort(cand.begin(), cand.end());
-  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  if (contour_.size() <= kBoundingCircleMaxPieces) {
+    // A piece can hold a point within ds of q only if its bounding circle comes within ds: a
+    // pass over the pieces is cheaper than the kd-tree's radius search (1 us against 6).
+    cand.reserve(16);
+    for (int i = 0; i < static_cast<int>(contour_.size()); ++i)
+      if ((q - ix.circle_centre[i]).norm() - ix.circle_radius[i] <= ds + slack) cand.push_back(i);
+  } else {
+    const double radius = ds + ix.max_half_step + slack;
+    std::vector<int> near;
+    std::vector<float> nd2;
+    ix.tree.radiusSearch(qp, radius, near, nd2);
+    cand.reserve(near.size() + 1);
+    for (int s : near) cand.push_back(ix.piece[s]);
+    cand.push_back(ix.piece[idx[0]]);
+    std::sort(cand.begin(), cand.end());
+    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  }
   ClosestPoint best;
   best.distance = std::numeric_limits<double>::infinity();
   for (int i : cand) {

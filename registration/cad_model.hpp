@@ -27,6 +27,8 @@ class CadModel {
   /// Contours of at most kBruteForceMaxPieces pieces are answered by checking every piece.
   ClosestPoint closest_point(const Vec2& q) const;
   static constexpr size_t kBruteForceMaxPieces = 16;
+  /// Up to this many pieces, candidates come from a bounding-circle pass rather than a radius search.
+  static constexpr size_t kBoundingCircleMaxPieces = 1000;
 
   /// Local query for callers that track the contact along the contour: checks pieces
   /// hint-1, hint, hint+1 (cyclic) only. `*exact` (if given) is set true when the answer is
