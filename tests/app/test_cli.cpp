@@ -212,3 +212,27 @@ TEST_F(Cli, PartsListsAndRejects) {
 }
 
 }  // namespace
+
+namespace {
+
+// `sram calibrate stiffness`: a log of k = 20 kN/m (0.05 mm -> 1 N) gives that stiffness back; a
+// broken line is named.
+TEST_F(Cli, CalibrateStiffnessFitsTheLogAndNamesABadLine) {
+  {
+    std::ofstream log(dir_ / "log.csv");
+    log << "interference_mm,force_N\n";
+    for (int i = 1; i <= 20; ++i) log << 0.01 * i << ',' << 20000.0 * 0.01 * i / 1000.0 << '\n';
+  }
+  const Result ok = sram("calibrate stiffness log.csv --out tool.yaml");
+  ASSERT_EQ(ok.status, 0) << ok.err;
+  const std::string yaml = slurp(dir_ / "tool.yaml");
+  EXPECT_TRUE(contains(yaml, "stiffness_N_per_m: 20000")) << yaml;
+  {
+    std::ofstream log(dir_ / "bad.csv");
+    log << "interference_mm,force_N\n0.01,0.2\n0.02,nan\n";
+  }
+  expect_one_line_error("calibrate stiffness bad.csv", {"bad.csv:3"});
+  expect_one_line_error("calibrate stiffness missing.csv", {"missing.csv"});
+}
+
+}  // namespace
