@@ -256,7 +256,6 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
 
 nlohmann::json evaluation_summary_json(const EvaluationResult& r) {
   using nlohmann::json;
-  const Percentiles us = percentiles(r.update_us);
   json j;
   j["dataset"] = r.dataset;
   j["prior_source"] = r.prior_source;
@@ -268,7 +267,7 @@ nlohmann::json evaluation_summary_json(const EvaluationResult& r) {
   j["P_final_eq17"] = covariance_json(r.P_eq17);
   j["sigma_final"] = rho_json(r.P_final.diagonal().cwiseMax(0.0).cwiseSqrt());
   j["observations"] = r.observations;
-  j["sram_update_us"] = {{"median", us.median}, {"p99", us.p99}, {"max", us.max}};
+  j["sram_update_us"] = percentiles_json(r.update_us);
   j["realtime_factor"] = number_json(r.data_s / std::max(r.wall_s, 1e-9));
   j["data_s"] = r.data_s;
   j["wall_s"] = r.wall_s;
@@ -309,13 +308,12 @@ std::string evaluation_trace_csv(const EvaluationResult& r) {
   out << "t_s,dx_mm,dy_mm,theta_deg,dr_mm,sigma_dx_mm,sigma_dy_mm,sigma_theta_deg,sigma_dr_mm,sigma_a_mm,gamma_a,"
          "path_error_nominal_mm,path_error_sram_mm,observations\n";
   out.precision(9);
-  auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string(""); };
   for (const EvaluationRow& row : r.trace) {
     out << row.t_s;
     for (double v : rho_to_deg(row.rho)) out << ',' << v;
     for (double v : rho_to_deg(row.sigma)) out << ',' << v;
-    out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << num(row.path_error_nominal_mm) << ','
-        << num(row.path_error_sram_mm) << ',' << row.observations << '\n';
+    out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << csv_number(row.path_error_nominal_mm) << ','
+        << csv_number(row.path_error_sram_mm) << ',' << row.observations << '\n';
   }
   return out.str();
 }

@@ -42,6 +42,13 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
+nlohmann::json percentiles_json(const std::vector<double>& values) {
+  const Percentiles p = percentiles(values);
+  return {{"median", p.median}, {"p99", p.p99}, {"max", p.max}};
+}
+
+std::string csv_number(double v) { return std::isfinite(v) ? std::to_string(v) : std::string(); }
+
 double nees(const Vec4& error, const Mat4& P) {
   const Eigen::LLT<Mat4> llt(P);
   if (llt.info() != Eigen::Success || !error.allFinite()) return std::nan("");

@@ -20,6 +20,10 @@ struct Percentiles {
   double median = 0, p99 = 0, max = 0;
 };
 Percentiles percentiles(std::vector<double> values);
+/// {"median", "p99", "max"} of the values (summary.json's sram_update_us).
+nlohmann::json percentiles_json(const std::vector<double>& values);
+/// A CSV cell: the number, or empty when it is not finite.
+std::string csv_number(double v);
 
 /// e' P^-1 e with e and P in the same units; NaN if P is not positive definite.
 double nees(const Vec4& error, const Mat4& P);

@@ -45,7 +45,6 @@ nlohmann::json summary_json(const SimulationReport& r) {
   using nlohmann::json;
   const Vec4 error = r.sram.rho_final - r.setup.rho_true;
   const Vec4 sigma = r.sram.P_final.diagonal().cwiseMax(0.0).cwiseSqrt();
-  const Percentiles us = percentiles(r.sram.update_us);
   json j;
   j["scenario"] = r.setup.scenario.name;
   j["seed"] = r.setup.scenario.seed;
@@ -66,7 +65,7 @@ nlohmann::json summary_json(const SimulationReport& r) {
   j["path_error_max_mm"] = {{"nominal", r.nominal.path_error_max_mm}, {"sram", r.sram.path_error_max_mm}};
   j["path_error_rms_ratio"] = number_json(r.sram.path_error_rms_mm / r.nominal.path_error_rms_mm);
   j["force_error_rms_N"] = {{"nominal", r.nominal.force_error_rms_N}, {"sram", r.sram.force_error_rms_N}};
-  j["sram_update_us"] = {{"median", us.median}, {"p99", us.p99}, {"max", us.max}};
+  j["sram_update_us"] = percentiles_json(r.sram.update_us);
   j["realtime_factor"] = number_json(r.sram.simulated_s / std::max(r.sram.wall_s, 1e-9));
   j["simulated_s"] = r.sram.simulated_s;
   j["observations"] = r.sram.observations;
@@ -80,7 +79,6 @@ std::string trace_csv(const SimulationReport& r) {
          "sigma_a_mm,gamma_a,path_error_nominal_mm,path_error_sram_mm,force_N,observations\n";
   out.precision(9);
   const size_t n = std::min(r.sram.trace.size(), r.nominal.trace.size());
-  auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string(""); };
   for (size_t i = 0; i < n; ++i) {
     const TraceRow& row = r.sram.trace[i];
     const auto rho = rho_to_deg(row.rho);
@@ -88,8 +86,8 @@ std::string trace_csv(const SimulationReport& r) {
     out << row.t_s;
     for (double v : rho) out << ',' << v;
     for (double v : sig) out << ',' << v;
-    out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << num(r.nominal.trace[i].path_error_mm) << ','
-        << num(row.path_error_mm) << ',' << row.force_N << ',' << row.observations << '\n';
+    out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << csv_number(r.nominal.trace[i].path_error_mm) << ','
+        << csv_number(row.path_error_mm) << ',' << row.force_N << ',' << row.observations << '\n';
   }
   return out.str();
 }

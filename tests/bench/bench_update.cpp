@@ -7,22 +7,14 @@
 #include <random>
 
 #include "registration/registration.hpp"
+#include "tests/registration/synthetic_contact.hpp"
 
 namespace sram {
 namespace {
 
-Loop cover() {
-  return {make_segment({10, 0}, {170, 0}),   make_arc({170, 10}, 10, -M_PI / 2, M_PI / 2),
-          make_segment({180, 10}, {180, 70}), make_arc({170, 70}, 10, 0, M_PI / 2),
-          make_segment({170, 80}, {105, 80}), make_segment({105, 80}, {105, 70}),
-          make_arc({95, 70}, 10, 0, -M_PI),    make_segment({85, 70}, {85, 80}),
-          make_segment({85, 80}, {10, 80}),   make_arc({10, 70}, 10, M_PI / 2, M_PI / 2),
-          make_segment({0, 70}, {0, 10}),     make_arc({10, 10}, 10, M_PI, M_PI / 2)};
-}
-
 // n observations spread evenly around the part, misregistered by rho_true, with 0.05 mm noise.
 Registration make(size_t n) {
-  const Loop loop = cover();
+  const Loop loop = testing::cover_with_notch();
   RegistrationConfig cfg;
   cfg.tool.radius_mm = 11.1125 / 2;
   cfg.tool.stiffness_N_per_m = 24000;

@@ -26,6 +26,17 @@ inline Loop rounded_rectangle(double w, double h, double r) {
           make_segment({0, h - r}, {0, r}),     make_arc({r, r}, r, 2 * q, q)};
 }
 
+/// 180 x 80 cover with 10 mm fillets and a U notch (20 wide, bottom a concave semicircle) in the
+/// top edge, whose two top corners are sharp (convex, 90 degrees); counter-clockwise.
+inline Loop cover_with_notch() {
+  return {make_segment({10, 0}, {170, 0}),   make_arc({170, 10}, 10, -M_PI / 2, M_PI / 2),
+          make_segment({180, 10}, {180, 70}), make_arc({170, 70}, 10, 0, M_PI / 2),
+          make_segment({170, 80}, {105, 80}), make_segment({105, 80}, {105, 70}),
+          make_arc({95, 70}, 10, 0, -M_PI),    make_segment({85, 70}, {85, 80}),
+          make_segment({85, 80}, {10, 80}),   make_arc({10, 70}, 10, M_PI / 2, M_PI / 2),
+          make_segment({0, 70}, {0, 10}),     make_arc({10, 10}, 10, M_PI, M_PI / 2)};
+}
+
 struct SyntheticJob {
   Vec4 rho_true = Vec4(1.2, -0.7, 2.0 * M_PI / 180.0, -0.4);
   double radius_nominal_mm = 11.1125 / 2.0;

@@ -12,6 +12,7 @@
 #include "registration/cost.hpp"
 #include "registration/error.hpp"
 #include "registration/registration.hpp"
+#include "synthetic_contact.hpp"
 
 namespace sram {
 namespace {
@@ -33,16 +34,7 @@ Loop d_shape() {
           make_segment({0, 50}, {0, 10}),   make_arc({10, 10}, 10, M_PI, M_PI / 2)};
 }
 
-// 180 x 80 cover with 10 mm fillets and a U notch (20 wide, bottom a concave semicircle) in the
-// top edge, whose two top corners are sharp (convex, 90 degrees).
-Loop cover_with_notch() {
-  return {make_segment({10, 0}, {170, 0}),   make_arc({170, 10}, 10, -M_PI / 2, M_PI / 2),
-          make_segment({180, 10}, {180, 70}), make_arc({170, 70}, 10, 0, M_PI / 2),
-          make_segment({170, 80}, {105, 80}), make_segment({105, 80}, {105, 70}),
-          make_arc({95, 70}, 10, 0, -M_PI),    make_segment({85, 70}, {85, 80}),
-          make_segment({85, 80}, {10, 80}),   make_arc({10, 70}, 10, M_PI / 2, M_PI / 2),
-          make_segment({0, 70}, {0, 10}),     make_arc({10, 10}, 10, M_PI, M_PI / 2)};
-}
+using testing::cover_with_notch;
 
 RegistrationConfig paper_config(ContactModel model) {
   RegistrationConfig c;
