@@ -33,7 +33,7 @@ pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 
 # One library per code folder; each globs its own sources so that files can be added freely.
 function(sram_library name dir)
-  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
   if(srcs)
     add_library(${name} STATIC ${srcs})
     target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -54,13 +54,13 @@ sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
 
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.
-file(GLOB app_srcs CONFIGURE_DEPENDS app/*.cpp)
-list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
+file(GLOB_RECURSE app_srcs CONFIGURE_DEPENDS app/*.cpp)
+list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/app/cli/main.cpp)
 add_library(sram_app STATIC ${app_srcs})
 target_include_directories(sram_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sram_app PUBLIC sram_registration sram_contact sram_control sram_vision sram_calib
   yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT ${OpenCV_LIBS} sram_pcl)
-add_executable(sram app/main.cpp)
+add_executable(sram app/cli/main.cpp)
 target_link_libraries(sram PRIVATE sram_app)
 
 enable_testing()
@@ -74,7 +74,7 @@ set(test_libs_calib sram_calib)
 set(test_libs_vision sram_vision)
 set(test_libs_app sram_app)
 foreach(suite registration contact control calib vision app)
-  file(GLOB test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
+  file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
   if(test_srcs)
     add_executable(test_${suite} ${test_srcs})
     target_link_libraries(test_${suite} PRIVATE ${test_libs_${suite}} GTest::gtest_main)

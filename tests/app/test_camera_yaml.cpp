@@ -3,7 +3,7 @@
 
 #include <regex>
 
-#include "app/camera_yaml.hpp"
+#include "app/io/camera_yaml.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

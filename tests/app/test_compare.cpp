@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "app/compare.hpp"
-#include "app/report.hpp"
+#include "app/sim/compare.hpp"
+#include "app/report/report.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "app/dataset_reader.hpp"
+#include "app/io/dataset_reader.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "app/montecarlo.hpp"
-#include "app/part_loader.hpp"
-#include "app/report.hpp"
+#include "app/sim/montecarlo.hpp"
+#include "app/io/part_loader.hpp"
+#include "app/report/report.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

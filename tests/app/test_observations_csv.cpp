@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "app/observations_csv.hpp"
+#include "app/io/observations_csv.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

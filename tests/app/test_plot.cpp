@@ -10,8 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "app/figures.hpp"
-#include "app/plot.hpp"
+#include "app/report/figures.hpp"
+#include "app/report/plot.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

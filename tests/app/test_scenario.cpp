@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "app/scenario.hpp"
+#include "app/io/scenario.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "app/part_loader.hpp"
-#include "app/scenario.hpp"
-#include "app/simulate.hpp"
-#include "app/vision_seed.hpp"
+#include "app/io/part_loader.hpp"
+#include "app/io/scenario.hpp"
+#include "app/sim/simulate.hpp"
+#include "app/sim/vision_seed.hpp"
 
 namespace sram::app {
 namespace {

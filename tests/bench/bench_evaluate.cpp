@@ -5,11 +5,11 @@
 
 #include <filesystem>
 
-#include "app/dataset.hpp"
-#include "app/dataset_reader.hpp"
-#include "app/evaluate.hpp"
-#include "app/part_loader.hpp"
-#include "app/simulate.hpp"
+#include "app/io/dataset.hpp"
+#include "app/io/dataset_reader.hpp"
+#include "app/replay/evaluate.hpp"
+#include "app/io/part_loader.hpp"
+#include "app/sim/simulate.hpp"
 
 namespace {
 

@@ -1,0 +1,33 @@
+// sram: simultaneous registration and machining, command-line program.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "app/cli/commands.hpp"
+#include "registration/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"sram: simultaneous registration and machining for robotic edge finishing"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "sram 0.1.0");
+  sram::app::add_parts_command(app);
+  sram::app::add_estimate_command(app);
+  sram::app::add_simulate_command(app);
+  sram::app::add_montecarlo_command(app);
+  sram::app::add_locate_command(app);
+  sram::app::add_calibrate_command(app);
+  sram::app::add_evaluate_command(app);
+  sram::app::add_compare_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const sram::InputError& e) {
+    std::fprintf(stderr, "sram: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sram: internal error: %s\n", e.what());
+    return 3;
+  }
+  return 0;
+}

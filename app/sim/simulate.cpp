@@ -1,0 +1,129 @@
+#include "app/sim/simulate.hpp"
+
+#include <cstdio>
+#include <unistd.h>
+#include <sstream>
+
+#include "app/report/sim_figures.hpp"
+#include "app/report/report.hpp"
+#include "app/sim/vision_seed.hpp"
+
+namespace sram::app {
+
+SimulationReport simulate(const Scenario& s, const Part& part, bool show_progress) {
+  SimulationReport r;
+  r.setup = prepare_simulation(s, part);
+  show_progress = show_progress && isatty(fileno(stderr));  // a log file gets no \r progress
+  if (s.prior_source == "vision") seed_from_vision(r.setup);
+  int last_percent = -1;
+  auto progress = [&](const char* which, double f) {
+    const int percent = static_cast<int>(f * 100.0);
+    if (!show_progress || percent == last_percent || percent % 5 != 0) return;
+    last_percent = percent;
+    std::fprintf(stderr, "\rsimulate %s: %3d%%", which, percent);
+    if (percent == 100) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  };
+  RunOptions options;
+  options.noise_seed = s.seed;
+  options.sram = false;
+  options.on_progress = [&](double f) { progress("nominal", f); };
+  r.nominal = run_contouring(r.setup, options);
+  last_percent = -1;
+  options.sram = true;
+  options.on_progress = [&](double f) { progress("sram   ", f); };
+  r.sram = run_contouring(r.setup, options);
+  return r;
+}
+
+bool converged(const Vec4& e) {
+  return e.allFinite() && std::abs(e[kDx]) <= 0.05 && std::abs(e[kDy]) <= 0.05 &&
+         std::abs(e[kTheta]) * 180.0 / M_PI <= 0.02 && std::abs(e[kDr]) <= 0.05;
+}
+
+nlohmann::json summary_json(const SimulationReport& r) {
+  using nlohmann::json;
+  const Vec4 error = r.sram.rho_final - r.setup.rho_true;
+  const Vec4 sigma = r.sram.P_final.diagonal().cwiseMax(0.0).cwiseSqrt();
+  json j;
+  j["scenario"] = r.setup.scenario.name;
+  j["seed"] = r.setup.scenario.seed;
+  j["prior_source"] = r.setup.scenario.prior_source;
+  j["contact_model"] = r.setup.scenario.contact_model;
+  j["rho_true"] = rho_json(r.setup.rho_true);
+  j["rho_seed"] = rho_json(r.setup.rho_seed);
+  j["P_seed"] = covariance_json(r.setup.P_seed);
+  j["rho_final"] = rho_json(r.sram.rho_final);
+  j["P_final"] = covariance_json(r.sram.P_final);
+  j["P_final_eq17"] = covariance_json(r.sram.P_eq17);
+  j["sigma_final"] = rho_json(sigma);
+  j["error_final"] = rho_json(error);
+  // NEES is unit-invariant as long as error and P share units.
+  j["nees_final"] = number_json(nees(error, r.sram.P_final));
+  j["converged"] = converged(error);
+  j["path_error_rms_mm"] = {{"nominal", r.nominal.path_error_rms_mm}, {"sram", r.sram.path_error_rms_mm}};
+  j["path_error_max_mm"] = {{"nominal", r.nominal.path_error_max_mm}, {"sram", r.sram.path_error_max_mm}};
+  j["path_error_rms_ratio"] = number_json(r.sram.path_error_rms_mm / r.nominal.path_error_rms_mm);
+  j["force_error_rms_N"] = {{"nominal", r.nominal.force_error_rms_N}, {"sram", r.sram.force_error_rms_N}};
+  j["sram_update_us"] = percentiles_json(r.sram.update_us);
+  j["realtime_factor"] = number_json(r.sram.simulated_s / std::max(r.sram.wall_s, 1e-9));
+  j["simulated_s"] = r.sram.simulated_s;
+  j["observations"] = r.sram.observations;
+  j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
+  return j;
+}
+
+std::string trace_csv(const SimulationReport& r) {
+  std::ostringstream out;
+  out << "t_s,dx_mm,dy_mm,theta_deg,dr_mm,sigma_dx_mm,sigma_dy_mm,sigma_theta_deg,sigma_dr_mm,"
+         "sigma_a_mm,gamma_a,path_error_nominal_mm,path_error_sram_mm,force_N,observations\n";
+  out.precision(9);
+  const size_t n = std::min(r.sram.trace.size(), r.nominal.trace.size());
+  for (size_t i = 0; i < n; ++i) {
+    const TraceRow& row = r.sram.trace[i];
+    const auto rho = rho_to_deg(row.rho);
+    const auto sig = rho_to_deg(row.sigma);
+    out << row.t_s;
+    for (double v : rho) out << ',' << v;
+    for (double v : sig) out << ',' << v;
+    out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << csv_number(r.nominal.trace[i].path_error_mm) << ','
+        << csv_number(row.path_error_mm) << ',' << row.force_N << ',' << row.observations << '\n';
+  }
+  return out.str();
+}
+
+void write_simulation_outputs(const SimulationReport& r, const std::string& out_dir) {
+  write_json_file(out_dir + "/summary.json", summary_json(r));
+  write_text_file(out_dir + "/trace.csv", trace_csv(r));
+  write_simulation_figures(r.setup, r.nominal, r.sram, out_dir + "/fig6.png", out_dir + "/fig7.png");
+}
+
+std::string summary_table(const nlohmann::json& j) {
+  char buf[2048];
+  auto v = [&](const char* key, int i) { return j[key][i].is_null() ? std::nan("") : j[key][i].get<double>(); };
+  std::snprintf(buf, sizeof buf,
+                "                 dx [mm]   dy [mm]  theta [deg]  dr [mm]\n"
+                "  true         %8.4f  %8.4f  %10.4f  %8.4f\n"
+                "  seed         %8.4f  %8.4f  %10.4f  %8.4f\n"
+                "  final        %8.4f  %8.4f  %10.4f  %8.4f\n"
+                "  error        %8.4f  %8.4f  %10.4f  %8.4f\n"
+                "  sigma        %8.4f  %8.4f  %10.4f  %8.4f\n"
+                "  NEES %.2f   converged: %s   observations: %d\n"
+                "  path error RMS  nominal %.4f mm   sram %.4f mm  (ratio %.3f)\n"
+                "  path error max  nominal %.4f mm   sram %.4f mm\n"
+                "  SRAM update     median %.1f us  p99 %.1f us   realtime factor %.0f\n",
+                v("rho_true", 0), v("rho_true", 1), v("rho_true", 2), v("rho_true", 3), v("rho_seed", 0),
+                v("rho_seed", 1), v("rho_seed", 2), v("rho_seed", 3), v("rho_final", 0), v("rho_final", 1),
+                v("rho_final", 2), v("rho_final", 3), v("error_final", 0), v("error_final", 1), v("error_final", 2),
+                v("error_final", 3), v("sigma_final", 0), v("sigma_final", 1), v("sigma_final", 2),
+                v("sigma_final", 3), j["nees_final"].is_null() ? std::nan("") : j["nees_final"].get<double>(),
+                j["converged"].get<bool>() ? "yes" : "no", j["observations"].get<int>(),
+                j["path_error_rms_mm"]["nominal"].get<double>(), j["path_error_rms_mm"]["sram"].get<double>(),
+                j["path_error_rms_ratio"].is_null() ? std::nan("") : j["path_error_rms_ratio"].get<double>(),
+                j["path_error_max_mm"]["nominal"].get<double>(), j["path_error_max_mm"]["sram"].get<double>(),
+                j["sram_update_us"]["median"].get<double>(), j["sram_update_us"]["p99"].get<double>(),
+                j["realtime_factor"].is_null() ? std::nan("") : j["realtime_factor"].get<double>());
+  return buf;
+}
+
+}  // namespace sram::app

@@ -1,0 +1,30 @@
+// `sram simulate`: both runs of the closed-loop simulation on the same noise, and their outputs
+// (summary.json, trace.csv, fig6.png, fig7.png).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "app/sim/simulation.hpp"
+
+namespace sram::app {
+
+struct SimulationReport {
+  SimulationSetup setup;
+  RunResult nominal, sram;
+};
+
+/// Prepares the setup (seeding from the camera when prior.source is vision) and runs both.
+SimulationReport simulate(const Scenario& s, const Part& part, bool show_progress);
+
+/// Final errors within 0.05 mm (dx, dy, dr) and 0.02 deg (theta).
+bool converged(const Vec4& error_rad);
+
+nlohmann::json summary_json(const SimulationReport& r);
+std::string trace_csv(const SimulationReport& r);
+/// summary.json, trace.csv, fig6.png and fig7.png into out_dir.
+void write_simulation_outputs(const SimulationReport& r, const std::string& out_dir);
+/// The short table printed at the end of a run.
+std::string summary_table(const nlohmann::json& summary);
+
+}  // namespace sram::app

@@ -1,0 +1,109 @@
+// The closed-loop contouring simulation of the paper's Section IV: a tool-centre path planned
+// around the nominal part, a robot that follows the commanded point, contact physics against the
+// true part (nominal moved by truth.rho) with the true tool radius, a noisy force sensor, the
+// admittance controller at controller.rate_hz and, in the SRAM run, the estimator at sram.rate_hz
+// correcting the path online and tuning the admittance gain from its covariance.
+// Everything runs in the nominal part frame (mm, s, N); rho is [mm, mm, rad, mm].
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "app/io/scenario.hpp"
+#include "contact/point_accumulator.hpp"
+#include "control/admittance_gain.hpp"
+#include "registration/bounded_registration.hpp"
+#include "control/path_planner.hpp"
+#include "registration/cad_model.hpp"
+#include "registration/geometry.hpp"
+
+namespace sram::app {
+
+/// What both runs share: geometry, truth, path and the estimator's seed.
+struct SimulationSetup {
+  Scenario scenario;
+  Part part;                                  // nominal part, part frame
+  std::shared_ptr<const CadModel> nominal;    // outer contour, nominal
+  std::shared_ptr<const CadModel> truth;      // outer contour moved by rho_true
+  std::vector<PathSample> path;               // planned on the nominal part
+  Vec4 rho_true = Vec4::Zero();
+  double tool_radius_true_mm = 0.0;
+  Vec4 rho_seed = Vec4::Zero();               // the estimator's rho0
+  Mat4 P_seed = Mat4::Identity();             // and P0
+};
+
+/// The estimator side of a scenario, shared by the live loop and the offline evaluation so that
+/// both process the same data identically: controller samples per SRAM update at a given input
+/// rate, the point accumulator, the bounded estimator's window, and the gain of Eq. 20.
+int steps_per_update(const Scenario& s, double input_rate_hz);
+AccumulatorConfig accumulator_config(const Scenario& s, double input_rate_hz);
+BoundedConfig bounded_config(const Scenario& s);
+AdmittanceGainConfig admittance_gain_config(const Scenario& s);
+
+/// Builds the setup; the seed (rho0, P0) comes from the scenario's prior (config) unless given.
+SimulationSetup prepare_simulation(const Scenario& s, const Part& part);
+
+/// One controller-rate sample, for recording datasets.
+struct ControllerSample {
+  double t_s;
+  Vec2 tool_centre;          // actual, nominal part frame
+  Vec2 reported_tool_centre; // what the robot reports (actual + robot.position_noise_mm)
+  Vec2 path_point, path_normal;  // planned (nominal) path sample
+  Vec2 command_point, command_normal;  // what the robot was told (corrected path in SRAM runs)
+  double normal_force_N;     // contact force without sensor noise
+  double noise_N;            // sensor noise added to the normal force
+  Vec2 contact_normal;       // unit direction of the contact force on the tool
+  Vec2 feed_direction;       // unit tangent of the path
+};
+
+struct TraceRow {
+  double t_s;
+  Vec4 rho;             // estimate
+  Vec4 sigma;           // sqrt(diag P), honest covariance
+  double sigma_a_mm, gamma_a;
+  double path_error_mm;  // this run
+  double force_N;        // filtered measured force of the last observation (0: none)
+  size_t observations;
+};
+
+struct RunSnapshot {
+  double t_s;
+  Vec4 rho;
+  Vec2 tool_centre;
+  size_t path_index;    // samples of the path walked so far
+};
+
+struct RunResult {
+  bool sram = false;
+  Vec4 rho_final = Vec4::Zero();
+  Mat4 P_final = Mat4::Identity();      // honest covariance (Eq. 17 + stiffness consider term)
+  Mat4 P_eq17 = Mat4::Identity();       // Eq. 17 as written
+  double path_error_rms_mm = 0, path_error_max_mm = 0;
+  double force_error_rms_N = 0;
+  std::vector<double> update_us;
+  double simulated_s = 0, wall_s = 0;
+  size_t observations = 0;
+  std::vector<TraceRow> trace;           // one per SRAM period
+  std::vector<RunSnapshot> snapshots;      // for Fig. 6
+  std::vector<Vec2> tool_trace;          // tool centre at the SRAM rate
+  std::vector<Vec2> command_trace;       // commanded path at the SRAM rate
+  std::vector<double> path_error_t_s, path_error_mm;  // at the SRAM rate
+  std::vector<double> observation_t_s;   // every observation the accumulator produced ...
+  std::vector<Observation> observation_log;  // ... in both runs (the estimator holds the same in SRAM runs)
+};
+
+struct RunOptions {
+  bool sram = true;
+  unsigned noise_seed = 1;
+  std::function<void(const ControllerSample&)> on_sample;   // optional, every controller step
+  std::function<void(double fraction)> on_progress;         // optional
+};
+
+RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options);
+
+/// Signed normal error of a commanded tool-centre point: its distance to the true outline minus
+/// the ideal distance r_true - f_d / k_true (the correction the admittance must supply).
+double path_error_mm(const SimulationSetup& setup, const Vec2& command_point);
+
+}  // namespace sram::app
