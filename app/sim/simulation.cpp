@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <array>
 #include <random>
 
 #include "contact/contact_force.hpp"
@@ -84,165 +85,193 @@ double path_error_mm(const SimulationSetup& setup, const Vec2& command_point) {
   return signed_distance - ideal;
 }
 
-RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options) {
+JobSpec job_spec(const SimulationSetup& setup, bool sram) {
   const Scenario& s = setup.scenario;
-  RunResult result;
-  result.sram = options.sram;
+  JobSpec job;
+  job.path = std::make_shared<const std::vector<PathSample>>(setup.path);
+  job.nominal = setup.nominal;
+  job.sram_rate_hz = s.sram_rate_hz;
 
-  const double dt = 1.0 / s.controller_rate_hz;
+  ControlCycleConfig& c = job.cycle;
+  c.rate_hz = s.controller_rate_hz;
+  c.force_desired_N = s.force_desired_N;
+  c.admittance.m_a_kg = s.m_a;
+  c.admittance.b_a_N_s_per_m = s.b_a;
+  c.admittance.k_a_N_per_m = s.k_a;
+  c.gain = admittance_gain_config(s);
+  c.sram = sram;
   const int steps = steps_per_update(s, s.controller_rate_hz);
-  const double t_update = steps * dt;
+  c.estimate_period_s = steps * (1.0 / s.controller_rate_hz);
+  c.rho_seed = setup.rho_seed;
+  c.P_seed = setup.P_seed;
+  c.contact_threshold_N = s.contact_threshold_N;
 
-  RegistrationConfig rc = registration_config(s);
-  rc.rho0 = setup.rho_seed;
-  rc.P0 = setup.P_seed;
-  BoundedRegistration estimator(setup.nominal, rc, bounded_config(s));
-  PointAccumulator accumulator(accumulator_config(s, s.controller_rate_hz));
+  EstimatorCoreConfig& e = job.estimator;
+  e.registration = registration_config(s);
+  e.registration.rho0 = setup.rho_seed;
+  e.registration.P0 = setup.P_seed;
+  e.bounded = bounded_config(s);
+  e.accumulator = accumulator_config(s, s.controller_rate_hz);
+  e.gain = c.gain;
+  e.samples_per_update = steps;
+  e.estimate = sram;
+  return job;
+}
 
-  AdmittanceConfig adm_cfg;
-  adm_cfg.m_a_kg = s.m_a;
-  adm_cfg.b_a_N_s_per_m = s.b_a;
-  adm_cfg.k_a_N_per_m = s.k_a;
-  const AdmittanceDiscretisation adm_step = discretise(adm_cfg, dt);
-  AdmittanceState adm;
-  const AdmittanceGainConfig gain_cfg = admittance_gain_config(s);
+SimCellConfig sim_cell_config(const SimulationSetup& setup, unsigned noise_seed) {
+  const Scenario& s = setup.scenario;
+  SimCellConfig c;
+  c.world.tool_radius_mm = setup.tool_radius_true_mm;
+  c.world.force.stiffness_N_per_m = s.tool_stiffness_N_per_m;
+  c.world.force.spindle_rpm = s.spindle_rpm;
+  c.world.force.noise_amplitude_N = s.noise_amplitude_N;
+  c.world.force.white_noise_N = s.white_noise_N;
+  c.world.noise_seed = noise_seed;
+  c.robot.lag_cycles = 0;
+  c.robot.repeatability_mm = s.robot_repeatability_mm;
+  c.robot.position_noise_mm = s.position_noise_mm;
+  c.robot.noise_seed = noise_seed;
+  c.force_along_planned_normal = true;
+  c.cutting_force = false;
+  return c;
+}
 
-  // The same noise for both runs: one generator per noise source, seeded identically.
-  std::mt19937_64 force_rng(options.noise_seed);
-  std::mt19937_64 robot_rng(options.noise_seed ^ 0x9e3779b97f4a7c15ULL);
-  std::mt19937_64 sensor_rng(options.noise_seed ^ 0x5851f42d4c957f2dULL);
-  std::normal_distribution<double> robot_noise(0.0, s.robot_repeatability_mm);
-  std::normal_distribution<double> position_noise(0.0, s.position_noise_mm);
-  ContactForceConfig force_cfg;
-  force_cfg.stiffness_N_per_m = s.tool_stiffness_N_per_m;
-  force_cfg.spindle_rpm = s.spindle_rpm;
-  force_cfg.noise_amplitude_N = s.noise_amplitude_N;
-  force_cfg.white_noise_N = s.white_noise_N;
-  force_cfg.spindle_phase_rad = std::uniform_real_distribution<double>(0.0, 2.0 * M_PI)(force_rng);
+namespace {
 
-  Vec4 rho_path = setup.rho_seed;   // the state the path correction uses, ramped between updates
-  Vec4 rho_dot = Vec4::Zero();
-  Mat4 P = setup.P_seed;
-  double sigma_a = 0.0, gamma = 1.0, last_force = 0.0;
+// Receives every cycle's row inline (lock-step) and turns it into the run's statistics, traces
+// and samples, reading the twins' noise-free physics of the same cycle.
+class SimulationSink : public RecordSink {
+ public:
+  SimulationSink(const SimulationSetup& setup, const RunOptions& options, SimCell& cell, RunResult& result)
+      : setup_(setup), options_(options), cell_(cell), r_(result) {
+    n_ = setup.path.size();
+    while (first_lap_sample_ < n_ && setup.path[first_lap_sample_].lead_in) ++first_lap_sample_;
+  }
 
-  const size_t n = setup.path.size();
-  size_t first_lap_sample = 0;
-  while (first_lap_sample < n && setup.path[first_lap_sample].lead_in) ++first_lap_sample;
-  const std::vector<double> snapshot_fractions{0.1, 0.3, 0.6, 1.0};
-  size_t next_snapshot = 0;
+  void on_estimate(const EstimateSnapshot& e) {
+    estimate_ = e;
+    update_pending_ = true;
+  }
 
-  double err_sq = 0.0, err_max = 0.0, force_sq = 0.0;
-  size_t err_count = 0, force_count = 0;
-  const auto wall_start = std::chrono::steady_clock::now();
-
-  for (size_t k = 0; k < n; ++k) {
-    const PathSample& sample = setup.path[k];
-    const double t = sample.t_s;
-
-    Vec2 command = sample.p, axis = sample.u_n;
-    double a_dot_cor = 0.0;
-    if (options.sram) {
-      rho_path += rho_dot * dt;
-      const CorrectedPath corrected = correct_path(rho_path, sample.p, sample.u_n);
-      command = corrected.point;
-      axis = corrected.normal;
-      const Vec4 grad_a = admittance_axis_gradient(rho_path, sample.p, sample.u_n);
-      a_dot_cor = grad_a.dot(rho_dot);  // Eq. 12
-      sigma_a = std::sqrt(std::max(0.0, admittance_variance(grad_a, P)));
-      gamma = admittance_gain(sigma_a, gain_cfg);
-    }
-
-    Vec2 tool = command + adm.a_mm * axis;
-    if (s.robot_repeatability_mm > 0.0) tool += Vec2(robot_noise(robot_rng), robot_noise(robot_rng));
-    Vec2 reported = tool;
-    if (s.position_noise_mm > 0.0) reported += Vec2(position_noise(sensor_rng), position_noise(sensor_rng));
-    const double interference = interference_mm(*setup.truth, tool, setup.tool_radius_true_mm);
-    const double f_contact = contact_force_N(interference, s.tool_stiffness_N_per_m);
-    const double noise = spindle_noise_N(t, force_cfg, force_rng);
-    const double f_measured = f_contact + noise;
-
+  void write(const RecordRow& row) override {
+    const Scenario& s = setup_.scenario;
+    const size_t k = row.path_index;
+    const SimContact& contact = cell_.world().last_contact();
+    const Vec2 tool = cell_.robot().actual_mm().head<2>();
     double e_path = std::nan("");
-    if (!sample.lead_in) {
-      e_path = path_error_mm(setup, command);
-      err_sq += e_path * e_path;
-      err_max = std::max(err_max, std::abs(e_path));
-      ++err_count;
+    if (!row.lead_in) {
+      e_path = path_error_mm(setup_, row.command_point);
+      err_sq_ += e_path * e_path;
+      err_max_ = std::max(err_max_, std::abs(e_path));
+      ++err_count_;
     }
-    if (interference > 0.0) {
-      force_sq += (f_contact - s.force_desired_N) * (f_contact - s.force_desired_N);
-      ++force_count;
+    if (contact.interference_mm > 0.0) {
+      force_sq_ += (contact.normal_force_N - s.force_desired_N) * (contact.normal_force_N - s.force_desired_N);
+      ++force_count_;
     }
-    if (options.on_sample) {
+    if (options_.on_sample) {
       ControllerSample cs;
-      cs.t_s = t;
+      cs.t_s = row.t_s;
       cs.tool_centre = tool;
-      cs.reported_tool_centre = reported;
-      cs.path_point = sample.p;
-      cs.path_normal = sample.u_n;
-      cs.command_point = command;
-      cs.command_normal = axis;
-      cs.normal_force_N = f_contact;
-      cs.noise_N = noise;
-      const ClosestPoint cp = setup.truth->closest_point(tool);
-      cs.contact_normal = cp.normal;  // from the part towards the tool centre
-      const Vec2 next = setup.path[std::min(k + 1, n - 1)].p, prev = setup.path[k > 0 ? k - 1 : 0].p;
-      cs.feed_direction = (next - prev).norm() > 0 ? Vec2((next - prev).normalized()) : Vec2(-sample.u_n.y(), sample.u_n.x());
-      options.on_sample(cs);
+      cs.reported_tool_centre = row.feedback_mm.head<2>();
+      cs.path_point = row.path_point;
+      cs.path_normal = row.path_normal;
+      cs.command_point = row.command_point;
+      cs.command_normal = row.command_normal;
+      cs.normal_force_N = contact.normal_force_N;
+      cs.noise_N = contact.noise_N;
+      cs.contact_normal = contact.contact_normal;  // from the part towards the tool centre
+      const Vec2 next = setup_.path[std::min(k + 1, n_ - 1)].p, prev = setup_.path[k > 0 ? k - 1 : 0].p;
+      cs.feed_direction = (next - prev).norm() > 0 ? Vec2((next - prev).normalized())
+                                                   : Vec2(-row.path_normal.y(), row.path_normal.x());
+      options_.on_sample(cs);
     }
-
-    adm = admittance_step(adm, adm_step, s.force_desired_N, f_measured, gamma, a_dot_cor);
-
-    if (auto obs = accumulator.push(t, reported, sample.u_n, f_measured)) {
-      last_force = obs->obs.force_N;
-      result.observation_t_s.push_back(obs->t_s);
-      result.observation_log.push_back(obs->obs);
-      if (options.sram) estimator.add(obs->obs);
-      ++result.observations;
+    const Vec4 rho = options_.sram ? estimate_.rho : setup_.rho_seed;
+    if (update_pending_) {
+      update_pending_ = false;
+      TraceRow tr;
+      tr.t_s = row.t_s;
+      tr.rho = rho;
+      tr.sigma = (options_.sram ? estimate_.P_eq17 : setup_.P_seed).diagonal().cwiseMax(0.0).cwiseSqrt();
+      tr.sigma_a_mm = row.sigma_a_mm;
+      tr.gamma_a = row.gamma_a;
+      tr.path_error_mm = e_path;
+      tr.force_N = estimate_.last_force_N;
+      tr.observations = estimate_.observations;
+      r_.trace.push_back(tr);
+      r_.tool_trace.push_back(tool);
+      r_.command_trace.push_back(row.command_point);
+      r_.path_error_t_s.push_back(row.t_s);
+      r_.path_error_mm.push_back(e_path);
     }
-
-    if ((k + 1) % steps == 0 || k + 1 == n) {
-      if (options.sram) {
-        const auto t0 = std::chrono::steady_clock::now();
-        estimator.update();
-        P = estimator.covariance();
-        const auto t1 = std::chrono::steady_clock::now();
-        result.update_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-        // Ramp the path correction to the new state over the next period (Eq. 12's rho_dot).
-        rho_dot = (estimator.rho() - rho_path) / t_update;
-      }
-      TraceRow row;
-      row.t_s = t;
-      row.rho = options.sram ? estimator.rho() : setup.rho_seed;
-      row.sigma = P.diagonal().cwiseMax(0.0).cwiseSqrt();
-      row.sigma_a_mm = sigma_a;
-      row.gamma_a = gamma;
-      row.path_error_mm = e_path;
-      row.force_N = last_force;
-      row.observations = options.sram ? estimator.size() : result.observations;
-      result.trace.push_back(row);
-      result.tool_trace.push_back(tool);
-      result.command_trace.push_back(command);
-      result.path_error_t_s.push_back(t);
-      result.path_error_mm.push_back(e_path);
-      if (options.on_progress) options.on_progress(static_cast<double>(k + 1) / n);
-    }
-
-    const double lap_fraction = k < first_lap_sample ? 0.0 : static_cast<double>(k - first_lap_sample + 1) / (n - first_lap_sample);
-    if (next_snapshot < snapshot_fractions.size() && lap_fraction >= snapshot_fractions[next_snapshot] - 1e-12) {
-      result.snapshots.push_back({t, options.sram ? estimator.rho() : setup.rho_seed, tool, k + 1});
-      ++next_snapshot;
+    const double lap_fraction =
+        k < first_lap_sample_ ? 0.0 : static_cast<double>(k - first_lap_sample_ + 1) / (n_ - first_lap_sample_);
+    if (next_snapshot_ < kSnapshotFractions.size() && lap_fraction >= kSnapshotFractions[next_snapshot_] - 1e-12) {
+      r_.snapshots.push_back({row.t_s, rho, tool, k + 1});
+      ++next_snapshot_;
     }
   }
 
-  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  result.simulated_s = n * dt;
-  result.rho_final = options.sram ? estimator.rho() : setup.rho_seed;
-  result.P_eq17 = options.sram ? estimator.covariance() : setup.P_seed;
-  result.P_final = options.sram ? estimator.honest_covariance() : setup.P_seed;
-  result.path_error_rms_mm = err_count ? std::sqrt(err_sq / err_count) : 0.0;
-  result.path_error_max_mm = err_max;
-  result.force_error_rms_N = force_count ? std::sqrt(force_sq / force_count) : 0.0;
-  if (options.sram) result.observations = estimator.size();
+  void finish() {
+    r_.path_error_rms_mm = err_count_ ? std::sqrt(err_sq_ / err_count_) : 0.0;
+    r_.path_error_max_mm = err_max_;
+    r_.force_error_rms_N = force_count_ ? std::sqrt(force_sq_ / force_count_) : 0.0;
+  }
+
+ private:
+  static constexpr std::array<double, 4> kSnapshotFractions{0.1, 0.3, 0.6, 1.0};
+  const SimulationSetup& setup_;
+  const RunOptions& options_;
+  SimCell& cell_;
+  RunResult& r_;
+  size_t n_ = 0, first_lap_sample_ = 0, next_snapshot_ = 0;
+  EstimateSnapshot estimate_;
+  bool update_pending_ = false;
+  double err_sq_ = 0, err_max_ = 0, force_sq_ = 0;
+  size_t err_count_ = 0, force_count_ = 0;
+};
+
+}  // namespace
+
+RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options) {
+  RunResult result;
+  result.sram = options.sram;
+  const JobSpec job = job_spec(setup, options.sram);
+  SimCell cell(setup.truth, sim_cell_config(setup, options.noise_seed));
+  SimulationSink sink(setup, options, cell, result);
+
+  JobRuntimeOptions ro;
+  ro.clock = RuntimeClock::Lockstep;
+  ro.stepper = &cell;
+  // Lock-step drains every cycle: a queue of one SRAM period (plus slack) never overflows.
+  ro.observation_queue = static_cast<size_t>(job.estimator.samples_per_update) + 8;
+  ro.record_queue = 8;
+  ro.hooks.on_estimate = [&](const EstimateSnapshot& e) {
+    sink.on_estimate(e);
+    if (options.sram) result.update_us.push_back(e.update_us);
+  };
+  ro.hooks.on_observation = [&](const TimedObservation& o) {
+    result.observation_t_s.push_back(o.t_s);
+    result.observation_log.push_back(o.obs);
+  };
+  ro.hooks.on_progress = [&](double f) {
+    if (options.on_progress) options.on_progress(f);
+  };
+  JobRuntime runtime(job, cell.robot(), cell.force_sensor(), &sink, ro);
+  runtime.start();
+  runtime.stop();
+  sink.finish();
+
+  const RuntimeStats stats = runtime.stats();
+  if (stats.observation_drops || stats.record_drops)
+    throw std::logic_error("simulation: the lock-step runtime dropped samples");
+  const EstimatorCore& core = runtime.core();
+  result.wall_s = stats.lockstep.wall_s;
+  result.simulated_s = setup.path.size() / setup.scenario.controller_rate_hz;
+  result.rho_final = options.sram ? core.registration().rho() : setup.rho_seed;
+  result.P_eq17 = options.sram ? core.covariance() : setup.P_seed;
+  result.P_final = options.sram ? core.honest_covariance() : setup.P_seed;
+  result.observations = options.sram ? core.registration().size() : result.observation_log.size();
   return result;
 }
 

@@ -4,6 +4,11 @@
 // admittance controller at controller.rate_hz and, in the SRAM run, the estimator at sram.rate_hz
 // correcting the path online and tuning the admittance gain from its covariance.
 // Everything runs in the nominal part frame (mm, s, N); rho is [mm, mm, rad, mm].
+//
+// It runs through the runtime of a live job (control/runtime/): the same ControlCycle and
+// EstimatorCore, on the LockstepRunner's virtual clock, against the in-process twins
+// (control/sim/: SimRobot, SimForceSensor on the SimWorld's contact physics). job_spec() and
+// sim_cell_config() are what a live or real-time simulated job (`sram run`) builds from too.
 #pragma once
 
 #include <functional>
@@ -11,6 +16,8 @@
 #include <vector>
 
 #include "app/io/scenario.hpp"
+#include "control/runtime/job_runtime.hpp"
+#include "control/sim/sim_devices.hpp"
 #include "contact/point_accumulator.hpp"
 #include "control/admittance_gain.hpp"
 #include "registration/bounded_registration.hpp"
@@ -40,6 +47,13 @@ int steps_per_update(const Scenario& s, double input_rate_hz);
 AccumulatorConfig accumulator_config(const Scenario& s, double input_rate_hz);
 BoundedConfig bounded_config(const Scenario& s);
 AdmittanceGainConfig admittance_gain_config(const Scenario& s);
+
+/// The runtime's job for a setup: the path, the nominal outline, the control cycle's and the
+/// estimator's configuration (sram = false: plain admittance, the estimator only accumulates).
+JobSpec job_spec(const SimulationSetup& setup, bool sram);
+/// The twins' world for a setup: the true part and tool, the true stiffness, the noise of
+/// process.* and robot.*, seeded with noise_seed as the simulator always was.
+SimCellConfig sim_cell_config(const SimulationSetup& setup, unsigned noise_seed);
 
 /// Builds the setup; the seed (rho0, P0) comes from the scenario's prior (config) unless given.
 SimulationSetup prepare_simulation(const Scenario& s, const Part& part);

@@ -78,8 +78,17 @@ class ControlCycle {
   /// The path is planned in the part frame at rate_hz. Throws InputError for a bad admittance
   /// config or an empty path.
   ControlCycle(std::shared_ptr<const std::vector<PathSample>> path, const ControlCycleConfig& config,
-               Robot& robot, ForceSensor& force_sensor, CycleChannels channels,
-               SafetySupervisor* supervisor = nullptr);
+               Robot& robot, ForceSensor& force_sensor, CycleChannels channels);
+
+  /// The software safety supervisor consulted every cycle (null: none). Set before the loop
+  /// starts. A template only so that the runtime links without the supervisor's implementation
+  /// (control/safety_supervisor.cpp belongs to the cell code); use it with SafetySupervisor.
+  template <class Supervisor = SafetySupervisor>
+  void set_supervisor(Supervisor* supervisor) {
+    supervisor_ = supervisor;
+    check_ = supervisor ? +[](void* p, const SupervisorInput& in) { return static_cast<Supervisor*>(p)->check(in); }
+                        : nullptr;
+  }
 
   /// Both halves; the live loop calls this once per period. now_ns: the runner's clock.
   void step(int64_t now_ns);
@@ -120,7 +129,8 @@ class ControlCycle {
   Robot& robot_;
   ForceSensor& force_sensor_;
   CycleChannels ch_;
-  SafetySupervisor* supervisor_;
+  void* supervisor_ = nullptr;
+  SupervisorVerdict (*check_)(void*, const SupervisorInput&) = nullptr;
   AdmittanceDiscretisation adm_step_;
   Mat2 R_part_;          // part -> table rotation
   double dt_s_;
@@ -148,7 +158,9 @@ class ControlCycle {
   double correction_mm_ = 0, retracted_mm_ = 0;
   SupervisorVerdict verdict_;
   RecordRow row_;
-  uint64_t stale_force_ = 0, stale_pose_ = 0, force_lost_prev_ = 0;
+  uint64_t stale_force_ = 0, stale_pose_ = 0, force_lost_prev_ = 0, late_replies_prev_ = 0;
+  bool estimate_consistent_ = true;
+  Vec4 sigma_estimate_ = Vec4::Zero();  // honest 1-sigma of the newest estimate (telemetry)
   double loss_rate_per_s_ = 0;
 };
 

@@ -57,6 +57,8 @@ class EstimatorCore {
   bool push(const ObservationSample& sample);
   /// True every samples_per_update pushes.
   bool update_due() const { return since_update_ >= config_.samples_per_update; }
+  /// Samples pushed since the last update (the end of a job updates once more if > 0).
+  int samples_since_update() const { return since_update_; }
   /// One SRAM period: Newton step, covariances, snapshot (published_ns as given). When not
   /// estimating, the snapshot keeps the seed and counts observations.
   const EstimateSnapshot& update(int64_t now_ns = 0);

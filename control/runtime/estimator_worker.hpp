@@ -10,6 +10,8 @@
 
 #include "control/runtime/estimator_core.hpp"
 #include "control/runtime/histogram.hpp"
+#include "control/runtime/latest_value.hpp"
+#include "control/runtime/spsc_queue.hpp"
 
 namespace sram {
 

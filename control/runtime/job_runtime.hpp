@@ -19,6 +19,7 @@
 
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <vector>
 
 #include "control/runtime/control_cycle.hpp"
@@ -64,7 +65,12 @@ class JobRuntime {
   JobRuntime(const JobSpec& job, Robot& robot, ForceSensor& force_sensor, RecordSink* sink,
              const JobRuntimeOptions& options);
   ~JobRuntime();
-  void set_supervisor(SafetySupervisor* supervisor);   // before start()
+  /// Before start(). A template for the reason given at ControlCycle::set_supervisor.
+  template <class Supervisor = SafetySupervisor>
+  void set_supervisor(Supervisor* supervisor) {
+    if (started_) throw std::logic_error("JobRuntime::set_supervisor after start()");
+    cycle_->set_supervisor(supervisor);
+  }
   void set_consistency_test(ConsistencyTest* test);    // before start()
   void start();
   void set_mode(CycleMode mode) { cycle_->set_mode(mode); }
@@ -80,7 +86,6 @@ class JobRuntime {
   ControlCycle& cycle() { return *cycle_; }
 
  private:
-  void build_cycle(SafetySupervisor* supervisor);
   JobSpec job_;
   Robot& robot_;
   ForceSensor& force_sensor_;
@@ -89,8 +94,8 @@ class JobRuntime {
   SpscQueue<ObservationSample> observations_;
   SpscQueue<RecordRow> records_;
   LatestValue<EstimateSnapshot> estimate_;          // worker -> loop
-  LatestValue<EstimateSnapshot> estimate_public_;   // worker -> estimate() readers
-  LatestValue<TelemetrySnapshot> telemetry_;
+  mutable LatestValue<EstimateSnapshot> estimate_public_;   // worker -> estimate() readers
+  mutable LatestValue<TelemetrySnapshot> telemetry_;   // loop -> telemetry() readers
   std::unique_ptr<EstimatorCore> core_;
   std::unique_ptr<ControlCycle> cycle_;
   std::unique_ptr<EstimatorWorker> worker_;

@@ -73,7 +73,9 @@ struct SimCellConfig {
   /// true: the normal force along the commanded path sample's planned normal (today's simulator);
   /// false: along the true contact normal.
   bool force_along_planned_normal = true;
-  double cutting_force_mu = 0.0;   // tangential force mu f against the feed (0: none)
+  /// true: add the tangential cutting force world.force.friction_mu * f against the feed (the
+  /// direction the tool moved since the last step); false: none (what `sram simulate` does).
+  bool cutting_force = false;
   /// true: the physics' time is the commanded path sample's t_s (lock-step: independent of the
   /// clock's origin, as the old simulator); false: the runner's clock now_ns.
   bool physics_on_path_time = true;

@@ -1,0 +1,26 @@
+// CLOCK_MONOTONIC in ns and absolute-deadline sleeps (POSIX clock_nanosleep, TIMER_ABSTIME):
+// the runtime's threads wake on a fixed grid, not "period after the last wake-up", so lateness
+// does not accumulate.
+#pragma once
+
+#include <cstdint>
+#include <time.h>
+
+namespace sram {
+
+inline int64_t monotonic_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+/// Sleeps until the absolute CLOCK_MONOTONIC time deadline_ns (returns at once if it passed).
+inline void sleep_until_ns(int64_t deadline_ns) {
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1000000000LL);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1000000000LL);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+  }  // EINTR: sleep again to the same deadline
+}
+
+}  // namespace sram

@@ -1,0 +1,63 @@
+#include "control/runtime/estimator_core.hpp"
+
+#include <chrono>
+
+#include "registration/error.hpp"
+
+namespace sram {
+
+EstimatorCore::EstimatorCore(std::shared_ptr<const CadModel> nominal_outline, const EstimatorCoreConfig& config)
+    : config_(config),
+      accumulator_(config.accumulator),
+      estimator_(std::move(nominal_outline), config.registration, config.bounded) {
+  if (config_.samples_per_update < 1)
+    throw InputError("estimator: samples_per_update must be >= 1, got " + std::to_string(config_.samples_per_update));
+  snapshot_.rho = config_.registration.rho0;
+  snapshot_.P = config_.registration.P0;
+  snapshot_.P_eq17 = config_.registration.P0;
+  snapshot_.sigma = snapshot_.P.diagonal().cwiseMax(0.0).cwiseSqrt();
+  snapshot_.estimating = config_.estimate;
+  // Enough for several periods of observations, so that a caller clearing once per period never
+  // makes push() allocate.
+  new_observations_.reserve(static_cast<size_t>(4 * config_.samples_per_update) + 16);
+}
+
+bool EstimatorCore::push(const ObservationSample& s) {
+  ++since_update_;
+  ++snapshot_.samples;
+  snapshot_.t_s = s.t_s;
+  const auto obs = accumulator_.push(s.t_s, s.tool_centre, s.path_normal, s.normal_force_N);
+  if (!obs) return false;
+  if (consistency_) consistency_->observe(obs->obs, estimator_.rho(), snapshot_.P_eq17);
+  if (config_.estimate) estimator_.add(obs->obs);
+  ++accumulated_;
+  snapshot_.last_force_N = obs->obs.force_N;
+  new_observations_.push_back(*obs);
+  return true;
+}
+
+const EstimateSnapshot& EstimatorCore::update(int64_t now_ns) {
+  since_update_ = 0;
+  snapshot_.published_ns = now_ns;
+  snapshot_.consistent = consistency_ ? consistency_->consistent() : true;
+  if (!config_.estimate) {
+    snapshot_.observations = accumulated_;
+    ++snapshot_.updates;
+    return snapshot_;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const UpdateReport report = estimator_.update();
+  bool full = true;
+  snapshot_.P_eq17 = estimator_.covariance(&full);
+  const auto t1 = std::chrono::steady_clock::now();
+  snapshot_.update_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+  snapshot_.P = estimator_.honest_covariance();
+  snapshot_.sigma = snapshot_.P.diagonal().cwiseMax(0.0).cwiseSqrt();
+  snapshot_.rho = estimator_.rho();
+  snapshot_.full_hessian = report.full_hessian && full;
+  snapshot_.observations = estimator_.size();
+  ++snapshot_.updates;
+  return snapshot_;
+}
+
+}  // namespace sram
