@@ -13,6 +13,7 @@
 #include "app/sim/simulate.hpp"
 #include "app/sim/vision_seed.hpp"
 #include "contact/point_accumulator.hpp"
+#include "control/runtime/estimator_core.hpp"
 #include "control/admittance_gain.hpp"
 #include "control/path_correction.hpp"
 #include "registration/cad_model.hpp"
@@ -108,18 +109,19 @@ void seed(const Dataset& d, EvaluationResult* r) {
                {"score", located_pose.score}};
 }
 
-// Steps 2: the path clock (its own stamps, or a uniform grid) and the other streams on it.
+// Step 2: the force sensor's clock (its own stamps, or a uniform grid at its median step) and
+// the pose and path streams interpolated to it.
 std::vector<Synced> synchronise(const Dataset& d, EvaluationResult* r) {
   const Scenario& s = d.scenario;
-  const long long lo = std::max(d.ft.t_ns.front(), d.robot.t_ns.front());
-  const long long hi = std::min(d.ft.t_ns.back(), d.robot.t_ns.back());
+  const long long lo = std::max(d.path.t_ns.front(), d.robot.t_ns.front());
+  const long long hi = std::min(d.path.t_ns.back(), d.robot.t_ns.back());
   std::vector<long long> kept;
-  for (long long t : d.path.t_ns)
+  for (long long t : d.ft.t_ns)
     if (t >= lo && t <= hi) kept.push_back(t);
   r->path_samples = d.path.t_ns.size();
   if (kept.size() < 2)
-    throw InputError(located(d.path.file, d.path.line.front(),
-                             "fewer than 2 path time stamps lie within the time range of ft0 and robot0 (" +
+    throw InputError(located(d.ft.file, d.ft.line.front(),
+                             "fewer than 2 force time stamps lie within the time range of path and robot0 (" +
                                  std::to_string(lo) + " .. " + std::to_string(hi) + " ns)"));
   const long long step = median_step_ns(kept);
   bool uniform = step > 0;
@@ -133,8 +135,9 @@ std::vector<Synced> synchronise(const Dataset& d, EvaluationResult* r) {
     r->resampled = true;
   }
   r->samples_used = grid.size();
-  r->samples_dropped = r->path_samples - kept.size();
-  r->path_rate_hz = 1e9 / static_cast<double>(step);
+  r->samples_dropped = d.ft.t_ns.size() - kept.size();
+  r->clock_rate_hz = 1e9 / static_cast<double>(step);
+  r->path_rate_hz = rate_hz(d.path.t_ns);
   r->ft_rate_hz = rate_hz(d.ft.t_ns);
   r->robot_rate_hz = rate_hz(d.robot.t_ns);
 
@@ -181,7 +184,7 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
   const auto wall_start = std::chrono::steady_clock::now();
   const std::vector<Synced> samples = synchronise(d, &r);
   const size_t n = samples.size();
-  r.data_s = samples.back().t_s - samples.front().t_s + 1.0 / r.path_rate_hz;
+  r.data_s = samples.back().t_s - samples.front().t_s + 1.0 / r.clock_rate_hz;
 
   std::optional<Truth> truth;
   if (d.groundtruth) {
@@ -197,55 +200,58 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
     truth->ideal_mm = 0.5 * s.tool_diameter_mm + rt[kDr] - 1000.0 * s.force_desired_N / s.tool_stiffness_N_per_m;
   }
 
-  // The same estimator side as the live run (app/simulation.hpp), at the path stream's rate.
-  const int updates_every = steps_per_update(s, r.path_rate_hz);
-  const AccumulatorConfig acc_cfg = accumulator_config(s, r.path_rate_hz);
-  std::optional<PointAccumulator> accumulator;
-  try {
-    accumulator.emplace(acc_cfg);
-  } catch (const InputError& e) {
-    throw InputError(located(d.path.file, 0, "at its rate of " + std::to_string(r.path_rate_hz) +
-                                                 " Hz the point accumulator cannot be built: " + e.what()));
-  }
-
-  RegistrationConfig rc = registration_config(s);
-  rc.rho0 = r.rho_seed;
-  rc.P0 = r.P_seed;
-  BoundedRegistration estimator(std::make_shared<CadModel>(d.part.outer), rc, bounded_config(s));
-  const AdmittanceGainConfig gain_cfg = admittance_gain_config(s);
-
+  // The same estimator side as the live run (control/runtime/estimator_core.hpp), at the force
+  // sensor's rate: one SRAM update every round(rate / sram.rate_hz) samples.
+  EstimatorCoreConfig cfg;
+  cfg.samples_per_update = steps_per_update(s, r.clock_rate_hz);
+  cfg.accumulator = accumulator_config(s, r.clock_rate_hz);
+  cfg.registration = registration_config(s);
+  cfg.registration.rho0 = r.rho_seed;
+  cfg.registration.P0 = r.P_seed;
+  cfg.bounded = bounded_config(s);
+  cfg.gain = admittance_gain_config(s);
   // The covariance (for the trace's sigma and the admittance tuning it implies) costs as much as
   // an update and does not change the estimate: it is refreshed at most kTraceCovariances times.
-  const size_t total_updates = (n + updates_every - 1) / updates_every;
-  const size_t updates_per_covariance = std::max<size_t>(1, (total_updates + kTraceCovariances - 1) / kTraceCovariances);
-  Mat4 P = r.P_seed;
-  size_t updates = 0;
+  const size_t total_updates = (n + cfg.samples_per_update - 1) / cfg.samples_per_update;
+  cfg.covariance_every = static_cast<int>(std::max<size_t>(1, (total_updates + kTraceCovariances - 1) / kTraceCovariances));
+  std::optional<EstimatorCore> core;
+  try {
+    core.emplace(std::make_shared<CadModel>(d.part.outer), cfg);
+  } catch (const InputError& e) {
+    throw InputError(located(d.ft.file, 0, "at its rate of " + std::to_string(r.clock_rate_hz) +
+                                               " Hz the point accumulator cannot be built: " + e.what()));
+  }
   for (size_t k = 0; k < n; ++k) {
     const Synced& x = samples[k];
-    if (auto obs = accumulator->push(x.t_s, x.tool, x.path_normal, x.force_N)) {
-      estimator.add(obs->obs);
-      r.observation_t_s.push_back(obs->t_s);
-      r.observation_force_N.push_back(obs->obs.force_N);
+    ObservationSample in;
+    in.t_s = x.t_s;
+    in.tool_centre = x.tool;
+    in.path_normal = x.path_normal;
+    in.normal_force_N = x.force_N;
+    if (core->push(in)) {
+      const TimedObservation& o = core->new_observations().back();
+      r.observation_t_s.push_back(o.t_s);
+      r.observation_force_N.push_back(o.obs.force_N);
+      core->clear_new_observations();
     }
-    if ((k + 1) % updates_every != 0 && k + 1 != n) continue;
-    const auto t0 = std::chrono::steady_clock::now();
-    estimator.update();
-    r.update_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
-    if (updates++ % updates_per_covariance == 0 || k + 1 == n) P = estimator.covariance();
+    if (!core->update_due() && k + 1 != n) continue;
+    const EstimateSnapshot& e = core->update(0, k + 1 == n);
+    r.update_us.push_back(e.update_us);
     EvaluationRow row;
     row.t_s = x.t_s;
-    row.rho = estimator.rho();
-    row.sigma = P.diagonal().cwiseMax(0.0).cwiseSqrt();
+    row.rho = e.rho;
+    row.sigma = e.P_eq17.diagonal().cwiseMax(0.0).cwiseSqrt();
     const Vec4 grad_a = admittance_axis_gradient(row.rho, x.path_point, x.path_normal);
-    row.sigma_a_mm = std::sqrt(std::max(0.0, admittance_variance(grad_a, P)));
-    row.gamma_a = admittance_gain(row.sigma_a_mm, gain_cfg);
+    row.sigma_a_mm = std::sqrt(std::max(0.0, admittance_variance(grad_a, e.P_eq17)));
+    row.gamma_a = admittance_gain(row.sigma_a_mm, cfg.gain);
     row.path_error_nominal_mm = truth ? truth->error(x.path_point) : std::nan("");
     row.path_error_sram_mm =
         truth ? truth->error(correct_path(row.rho, x.path_point, x.path_normal).point) : std::nan("");
-    row.observations = estimator.size();
+    row.observations = e.observations;
     r.trace.push_back(row);
     if (options.on_progress) options.on_progress(static_cast<double>(k + 1) / n);
   }
+  const BoundedRegistration& estimator = core->registration();
   r.rho_final = estimator.rho();
   r.P_eq17 = estimator.covariance();
   r.P_final = estimator.honest_covariance();
@@ -272,7 +278,8 @@ nlohmann::json evaluation_summary_json(const EvaluationResult& r) {
   j["data_s"] = r.data_s;
   j["wall_s"] = r.wall_s;
   j["gamma_a_final"] = r.trace.empty() ? json(nullptr) : number_json(r.trace.back().gamma_a);
-  j["streams"] = {{"path_rate_hz", r.path_rate_hz},   {"ft_rate_hz", r.ft_rate_hz},
+  j["streams"] = {{"clock", "ft0"}, {"clock_rate_hz", r.clock_rate_hz},
+                  {"path_rate_hz", r.path_rate_hz},   {"ft_rate_hz", r.ft_rate_hz},
                   {"robot_rate_hz", r.robot_rate_hz}, {"path_samples", r.path_samples},
                   {"samples_used", r.samples_used},   {"samples_dropped", r.samples_dropped},
                   {"resampled", r.resampled}};

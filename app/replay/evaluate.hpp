@@ -4,14 +4,16 @@
 //  1. Seed. prior.source of dataset.yaml: `vision` locates cam0's first image with
 //     cam0/sensor.yaml and converts the pose to rho0, P0 (seed_from_pose: dr sigma from
 //     tool.radius_tolerance_mm); `config` takes prior.rho0 and prior.P0_sigma.
-//  2. Synchronise. The path stream is the clock: force and robot are interpolated linearly in time
-//     to its stamps (stamps outside either stream are dropped and counted). If the path stamps are
+//  2. Synchronise. The force sensor's stream is the clock (the anti-alias filter belongs at its
+//     rate): the pose and path streams, which are smooth, are interpolated linearly in time to its
+//     stamps (force stamps outside either stream are dropped and counted). If the force stamps are
 //     not uniform (within 1% of the median step), everything is resampled to a uniform grid at the
 //     median step. Per sample: f = -F . (R_nom u_n) (force from the part on the tool, table frame),
 //     and the tool centre moved into the nominal part frame, p = R_nom' (p_table - t_nom).
-//  3. Estimate. The point accumulator at the path rate, one Newton step of SRAM every
-//     round(path rate / sram.rate_hz) samples, exactly as the live run does (the bounded-cost
-//     estimator with sram.window_observations and sram.fold_observations).
+//     Any mix of stream rates evaluates (path 100 Hz, robot 250 Hz, force 500 Hz, ...).
+//  3. Estimate. The live run's EstimatorCore (control/runtime/) at the force rate: point
+//     accumulator, one Newton step of the bounded-cost SRAM every round(force rate /
+//     sram.rate_hz) samples, covariances.
 // Outputs go to a folder outside the dataset: summary.json (the keys of `simulate` the data allows;
 // rho_true, error_final, nees_final with groundtruth/), trace.csv, fig_estimate.png and, with
 // groundtruth, fig7.png.
@@ -49,9 +51,11 @@ struct EvaluationResult {
   size_t observations = 0;
   std::vector<double> update_us;     // wall time of each Newton step (update() alone)
   double data_s = 0, wall_s = 0;     // span of the evaluated samples; wall time of steps 2 and 3
+  double clock_rate_hz = 0;          // the force clock the estimator ran at
   double path_rate_hz = 0, ft_rate_hz = 0, robot_rate_hz = 0;
-  size_t path_samples = 0, samples_used = 0, samples_dropped = 0;
-  bool resampled = false;            // the path stamps were not uniform
+  size_t path_samples = 0;
+  size_t samples_used = 0, samples_dropped = 0;  // force-clock samples used / outside the other streams
+  bool resampled = false;            // the force stamps were not uniform
   std::vector<EvaluationRow> trace;  // one row per SRAM update
   std::vector<double> observation_t_s, observation_force_N;
   std::optional<Vec4> rho_true;      // groundtruth at the last evaluated stamp

@@ -32,6 +32,14 @@ AccumulatorConfig accumulator_config(const Scenario& s, double input_rate_hz) {
   c.contact_threshold_N = s.contact_threshold_N;
   // Notch the spindle frequency, but never ask for a stop band inside the pass band.
   if (s.spindle_rpm > 0.0) c.stop_hz = std::max(s.spindle_rpm / 60.0, 2.0 * s.filter_cutoff_hz);
+  // A stream too slow for the spindle frequency (a replay at e.g. 100 Hz) has it aliased already,
+  // where no filter at this rate can reach it; the sensor's own anti-alias filter must have
+  // removed it. The low-pass is then designed inside this rate's band so that it still builds.
+  const double nyquist = 0.5 * input_rate_hz;
+  if (c.stop_hz >= nyquist) {
+    c.cutoff_hz = std::min(c.cutoff_hz, 0.6 * nyquist);
+    c.stop_hz = 0.95 * nyquist;
+  }
   return c;
 }
 

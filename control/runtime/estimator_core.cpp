@@ -36,7 +36,7 @@ bool EstimatorCore::push(const ObservationSample& s) {
   return true;
 }
 
-const EstimateSnapshot& EstimatorCore::update(int64_t now_ns) {
+const EstimateSnapshot& EstimatorCore::update(int64_t now_ns, bool force_covariance) {
   since_update_ = 0;
   snapshot_.published_ns = now_ns;
   snapshot_.consistent = consistency_ ? consistency_->consistent() : true;
@@ -48,11 +48,15 @@ const EstimateSnapshot& EstimatorCore::update(int64_t now_ns) {
   const auto t0 = std::chrono::steady_clock::now();
   const UpdateReport report = estimator_.update();
   bool full = true;
-  snapshot_.P_eq17 = estimator_.covariance(&full);
+  const bool with_covariance = force_covariance || config_.covariance_every <= 1 ||
+                               snapshot_.updates % static_cast<uint64_t>(config_.covariance_every) == 0;
+  if (with_covariance) snapshot_.P_eq17 = estimator_.covariance(&full);
   const auto t1 = std::chrono::steady_clock::now();
   snapshot_.update_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
-  snapshot_.P = estimator_.honest_covariance();
-  snapshot_.sigma = snapshot_.P.diagonal().cwiseMax(0.0).cwiseSqrt();
+  if (with_covariance) {
+    snapshot_.P = estimator_.honest_covariance();
+    snapshot_.sigma = snapshot_.P.diagonal().cwiseMax(0.0).cwiseSqrt();
+  }
   snapshot_.rho = estimator_.rho();
   snapshot_.full_hessian = report.full_hessian && full;
   snapshot_.observations = estimator_.size();

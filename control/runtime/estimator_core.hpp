@@ -33,6 +33,9 @@ struct EstimatorCoreConfig {
   AdmittanceGainConfig gain;            // Eq. 20 (for users that report sigma_a / gamma_a)
   int samples_per_update = 40;          // input samples per SRAM update (input rate / sram rate)
   bool estimate = true;                 // false: accumulate only (the plain-admittance run)
+  /// Covariances (Eq. 17 and honest) every this many updates (1: every update, what the live
+  /// loop needs for gamma_a; an offline replay may thin them: they do not change the estimate).
+  int covariance_every = 1;
 };
 
 /// Hook for the windowed innovation-consistency test (implemented by the cell's supervisor
@@ -61,7 +64,8 @@ class EstimatorCore {
   int samples_since_update() const { return since_update_; }
   /// One SRAM period: Newton step, covariances, snapshot (published_ns as given). When not
   /// estimating, the snapshot keeps the seed and counts observations.
-  const EstimateSnapshot& update(int64_t now_ns = 0);
+  /// force_covariance: compute the covariances whatever covariance_every says.
+  const EstimateSnapshot& update(int64_t now_ns = 0, bool force_covariance = false);
   const EstimateSnapshot& snapshot() const { return snapshot_; }
 
   /// Observations produced since clear_new_observations() (for logs and plots; the vector's

@@ -216,10 +216,10 @@ TEST_F(DatasetTest, ForeignRatesColumnsCommentsAndCrlf) {
   std::printf("foreign - live  [%.5f %.5f %.5f deg %.5f]\n", diff[0], diff[1], diff[2] * 180 / M_PI, diff[3]);
 }
 
-// The path stream itself at another, non-uniform clock is resampled to a uniform grid.
-TEST_F(DatasetTest, JitteredPathStampsAreResampled) {
+// The force stream (evaluate's clock) at a non-uniform clock is resampled to a uniform grid.
+TEST_F(DatasetTest, JitteredForceStampsAreResampled) {
   const fs::path d = copy("jitter");
-  std::istringstream in(slurp(recorded() / "path" / "data.csv"));
+  std::istringstream in(slurp(recorded() / "ft0" / "data.csv"));
   std::ostringstream out;
   std::string line;
   int row = 0;
@@ -232,7 +232,7 @@ TEST_F(DatasetTest, JitteredPathStampsAreResampled) {
     const long long t = std::stoll(line.substr(0, comma)) + (row++ % 3 == 1 ? 40000 : 0);  // 40 us late
     out << t << line.substr(comma) << '\n';
   }
-  write(d / "path" / "data.csv", out.str());
+  write(d / "ft0" / "data.csv", out.str());
   const EvaluationResult r = evaluate_dataset(read_dataset(d.string()));
   EXPECT_TRUE(r.resampled);
   expect_rho_near(r.rho_final, report_->sram.rho_final, 0.02, 0.01);
