@@ -10,7 +10,7 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-deprecated-copy -Wno-class-memaccess)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
 # PCL's own CMake config drags in VTK (and through it MPI) for modules we do not use; the
 # kd-tree, search and registration modules need only these libraries and FLANN.
 find_path(PCL_INCLUDE_DIR pcl/kdtree/kdtree_flann.h PATH_SUFFIXES pcl-1.13 REQUIRED)
@@ -30,6 +30,13 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
+# Devices: threads, protobuf (ABB EGM), cpp-httplib (Net F/T netftapi2.xml), libxml2 (its parse),
+# Aravis (GenICam cameras; LGPL, linked dynamically).
+find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+pkg_check_modules(LIBXML2 REQUIRED IMPORTED_TARGET libxml-2.0)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)   # Debian builds it as a shared library
 
 # One library per code folder; each globs its own sources so that files can be added freely.
 function(sram_library name dir)
@@ -52,6 +59,17 @@ sram_library(sram_control control sram_registration)
 sram_library(sram_calib calib ${OpenCV_LIBS})
 sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
 
+# Device drivers and their simulated peers (contact/devices, control/devices, vision/devices).
+target_link_libraries(sram_contact PUBLIC Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/control/devices)
+protobuf_generate(TARGET sram_control LANGUAGE cpp
+  PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices/egm.proto
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)  # -> generated/control/devices/egm.pb.*
+target_include_directories(sram_control PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(sram_control PUBLIC Threads::Threads protobuf::libprotobuf)
+target_link_libraries(sram_vision PUBLIC Threads::Threads PkgConfig::ARAVIS)
+
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.
 file(GLOB_RECURSE app_srcs CONFIGURE_DEPENDS app/*.cpp)
@@ -73,7 +91,8 @@ set(test_libs_control sram_control)
 set(test_libs_calib sram_calib)
 set(test_libs_vision sram_vision)
 set(test_libs_app sram_app)
-foreach(suite registration contact control calib vision app)
+set(test_libs_devices sram_contact sram_control sram_vision)
+foreach(suite registration contact control calib vision app devices)
   file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
   if(test_srcs)
     add_executable(test_${suite} ${test_srcs})

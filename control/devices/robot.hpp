@@ -23,6 +23,7 @@ struct RobotCounters {
   uint64_t dropped = 0;       // malformed, duplicated or out-of-order messages
   uint64_t replies = 0;       // commands sent back
   uint64_t late_replies = 0;  // replies sent later than the cycle allows
+  uint64_t lost = 0;          // gaps in the controller's sequence numbers
 };
 
 class Robot {
