@@ -67,6 +67,13 @@ bool decode_robot(const uint8_t* data, size_t size, RobotMessage& out, std::stri
     if (error) *error = "EgmRobot: no header.seqno";
     return false;
   }
+  // EgmSensor has the same wire layout (its planned is field 2 like feedBack): the header's
+  // message type tells them apart. A controller sends MSGTYPE_DATA.
+  if (r.header().mtype() == abb::egm::EgmHeader::MSGTYPE_CORRECTION ||
+      r.header().mtype() == abb::egm::EgmHeader::MSGTYPE_PATH_CORRECTION) {
+    if (error) *error = "EgmRobot: header.mtype is a sensor's correction, not robot data (feedBack expected)";
+    return false;
+  }
   if (!r.has_feedback() || !r.feedback().has_cartesian()) {
     if (error) *error = "EgmRobot: no feedBack.cartesian";
     return false;
@@ -99,6 +106,10 @@ bool decode_sensor(const uint8_t* data, size_t size, SensorMessage& out, std::st
   if (!parse(s, data, size, "EgmSensor", error)) return false;
   if (!s.has_header() || !s.header().has_seqno()) {
     if (error) *error = "EgmSensor: no header.seqno";
+    return false;
+  }
+  if (s.header().mtype() == abb::egm::EgmHeader::MSGTYPE_DATA) {
+    if (error) *error = "EgmSensor: header.mtype is robot data, not a correction";
     return false;
   }
   if (!s.has_planned() || !s.planned().has_cartesian()) {
