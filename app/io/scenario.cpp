@@ -124,6 +124,19 @@ class Reader {
     return v;
   }
 
+  bool flag(const std::string& key, bool fallback) {
+    known_.insert(key);
+    key_ = key;
+    const YAML::Node n = find(root_, key);
+    if (!n.IsDefined() || n.IsNull()) return fallback;
+    if (!n.IsScalar()) fail(n, "key '" + key + "' must be true or false");
+    const std::string v = n.as<std::string>();
+    if (v == "true" || v == "on" || v == "yes") return true;
+    if (v == "false" || v == "off" || v == "no") return false;
+    fail(n, "key '" + key + "' = '" + v + "' must be true or false");
+    return fallback;
+  }
+
   // A value given with --set has no line in the file: say where it came from instead.
   void fail(const YAML::Node& n, const std::string& what) const {
     if (overridden_.count(key_)) throw InputError(located(file_, 0, what + " (given with --set)"));
@@ -210,6 +223,11 @@ std::string scenario_yaml(const Scenario& s) {
   if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
   e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
     << "extrinsics_sigma_deg" << YAML::Value << s.camera_extrinsics_sigma_deg << YAML::EndMap;
+  e << YAML::Key << "probe" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
+    << s.probe_enabled;
+  emit_list(e, "forces_N", s.probe_forces_N);
+  e << YAML::Key << "settle_s" << YAML::Value << s.probe_settle_s << YAML::Key << "hold_s" << YAML::Value
+    << s.probe_hold_s << YAML::EndMap;
   e << YAML::Key << "seed" << YAML::Value << s.seed;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
@@ -309,6 +327,10 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   }
   s.camera_extrinsics_sigma_mm = r.number("camera.extrinsics_sigma_mm", s.camera_extrinsics_sigma_mm, 0, 100);
   s.camera_extrinsics_sigma_deg = r.number("camera.extrinsics_sigma_deg", s.camera_extrinsics_sigma_deg, 0, 90);
+  s.probe_enabled = r.flag("probe.enabled", s.probe_enabled);
+  s.probe_forces_N = r.numbers<2>("probe.forces_N", s.probe_forces_N, 0, 1e4, true);
+  s.probe_settle_s = r.number("probe.settle_s", s.probe_settle_s, 0, 60);
+  s.probe_hold_s = r.number("probe.hold_s", s.probe_hold_s, 0, 600, true);
   const double seed = r.number("seed", s.seed, 0, 4294967295.0);
   if (seed != std::floor(seed)) r.fail_key("seed", "key 'seed' must be a whole number");
   s.seed = static_cast<unsigned>(seed);
@@ -330,6 +352,12 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
                                               std::to_string(deflection_mm) + " mm, more than its radius");
   if (s.sigma_a_min_mm >= s.sigma_a0_mm)
     r.fail_key("sram.sigma_a_min_mm", "key 'sram.sigma_a_min_mm' must be smaller than sram.sigma_a0_mm");
+  if (s.probe_enabled) {
+    if (std::abs(s.probe_forces_N[1] - s.probe_forces_N[0]) < 0.5)
+      r.fail_key("probe.forces_N", "key 'probe.forces_N' levels must differ by at least 0.5 N");
+    if (1000.0 * std::max(s.probe_forces_N[0], s.probe_forces_N[1]) / s.tool_stiffness_N_per_m >= 0.5 * s.tool_diameter_mm)
+      r.fail_key("probe.forces_N", "key 'probe.forces_N' deflects the tool by more than its radius");
+  }
   if (s.truth_rho[3] <= -0.5 * s.tool_diameter_mm)
     r.fail_key("truth.rho", "key 'truth.rho' makes the true tool radius <= 0");
 

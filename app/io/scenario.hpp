@@ -65,6 +65,12 @@ struct Scenario {
   double camera_extrinsics_sigma_mm = 0.1;
   double camera_extrinsics_sigma_deg = 0.05;
 
+  // Compliance identification (issue 12): a static push at two force levels before the lap.
+  bool probe_enabled = false;
+  std::array<double, 2> probe_forces_N{1.5, 6.0};
+  double probe_settle_s = 0.3;                    // per level, before samples are kept
+  double probe_hold_s = 2.0;                      // per level, samples averaged
+
   unsigned seed = 1;
 };
 

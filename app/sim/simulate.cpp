@@ -15,6 +15,16 @@ SimulationReport simulate(const Scenario& s, const Part& part, bool show_progres
   r.setup = prepare_simulation(s, part);
   show_progress = show_progress && isatty(fileno(stderr));  // a log file gets no \r progress
   if (s.prior_source == "vision") seed_from_vision(r.setup);
+  if (s.probe_enabled) {
+    // Identify the compliance first; the path and the estimator then assume the probe's stiffness.
+    r.probe = run_compliance_probe(r.setup, s.seed);
+    r.probed = true;
+    const Vec4 rho_seed = r.setup.rho_seed;
+    const Mat4 P_seed = r.setup.P_seed;
+    r.setup = prepare_simulation(with_identified_compliance(s, r.probe.fit), part);
+    r.setup.rho_seed = rho_seed;
+    r.setup.P_seed = P_seed;
+  }
   int last_percent = -1;
   auto progress = [&](const char* which, double f) {
     const int percent = static_cast<int>(f * 100.0);
@@ -69,6 +79,7 @@ nlohmann::json summary_json(const SimulationReport& r) {
   j["realtime_factor"] = number_json(r.sram.simulated_s / std::max(r.sram.wall_s, 1e-9));
   j["simulated_s"] = r.sram.simulated_s;
   j["observations"] = r.sram.observations;
+  if (r.probed) j["compliance_probe"] = probe_json(r.probe);
   j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
   return j;
 }

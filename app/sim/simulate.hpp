@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "app/sim/compliance_probe.hpp"
 #include "app/sim/simulation.hpp"
 
 namespace sram::app {
@@ -12,6 +13,8 @@ namespace sram::app {
 struct SimulationReport {
   SimulationSetup setup;
   RunResult nominal, sram;
+  bool probed = false;                 // probe.enabled: the assumed stiffness is the probe's
+  ComplianceProbeResult probe;
 };
 
 /// Prepares the setup (seeding from the camera when prior.source is vision) and runs both.
