@@ -74,6 +74,7 @@ void SafetySupervisor::reset(double correction_x_mm, double correction_y_mm) {
   last_t_s_ = -1;
   last_cx_ = correction_x_mm;
   last_cy_ = correction_y_mm;
+  last_len_ = std::hypot(correction_x_mm, correction_y_mm);
   loss_bucket_ = late_bucket_ = 0;
   counters_seen_ = false;
 }
@@ -111,15 +112,21 @@ SupervisorVerdict SafetySupervisor::check(const SupervisorInput& in) {
   last_lost_ = in.force_lost_total;
   last_late_ = in.late_replies_total;
   counters_seen_ = true;
-  if (bucket_overflows(&loss_bucket_, new_lost, limits_.sequence_loss_max_per_s, dt)) raise(FaultCode::ForceSequenceGaps);
-  if (bucket_overflows(&late_bucket_, new_late, limits_.late_reply_max_per_s, dt)) raise(FaultCode::RobotLateReply);
+  if (bucket_overflows(&loss_bucket_, new_lost, limits_.sequence_loss_max_per_s, dt) ||
+      in.force_lost_per_s > limits_.sequence_loss_max_per_s)
+    raise(FaultCode::ForceSequenceGaps);
+  if (bucket_overflows(&late_bucket_, new_late + (in.late_reply ? 1 : 0), limits_.late_reply_max_per_s, dt))
+    raise(FaultCode::RobotLateReply);
 
   // Correction: frozen when the estimator is inconsistent, else length-limited, then rate-limited
   // (from the correction applied last cycle, so the commanded point never jumps).
+  const bool scalar = in.correction_x_mm == 0 && in.correction_y_mm == 0;
   double cx = in.correction_x_mm, cy = in.correction_y_mm;
-  if (!std::isfinite(cx) || !std::isfinite(cy)) {
+  double len = scalar ? in.correction_mm : std::hypot(cx, cy);
+  if (!std::isfinite(cx) || !std::isfinite(cy) || !std::isfinite(len)) {
     cx = last_cx_;
     cy = last_cy_;
+    len = last_len_;
     v.freeze_correction = true;
     raise(FaultCode::EstimatorInconsistent);
   }
@@ -127,14 +134,22 @@ SupervisorVerdict SafetySupervisor::check(const SupervisorInput& in) {
     v.freeze_correction = true;
     raise(FaultCode::EstimatorInconsistent);
   }
-  if (!v.freeze_correction) {
-    const double len = std::hypot(cx, cy);
+  const double step_max = limits_.correction_rate_mm_per_s * dt;
+  if (!v.freeze_correction && scalar) {
+    if (len > limits_.correction_max_mm) {
+      len = limits_.correction_max_mm;
+      raise(FaultCode::CorrectionClamped);
+    }
+    if (std::abs(len - last_len_) > step_max + 1e-12) {
+      len = len > last_len_ ? last_len_ + step_max : last_len_ - step_max;
+      raise(FaultCode::CorrectionRateClamped);
+    }
+  } else if (!v.freeze_correction) {
     if (len > limits_.correction_max_mm) {
       cx *= limits_.correction_max_mm / len;
       cy *= limits_.correction_max_mm / len;
       raise(FaultCode::CorrectionClamped);
     }
-    const double step_max = limits_.correction_rate_mm_per_s * dt;
     const double sx = cx - last_cx_, sy = cy - last_cy_;
     const double step = std::hypot(sx, sy);
     if (step > step_max + 1e-12) {
@@ -143,12 +158,15 @@ SupervisorVerdict SafetySupervisor::check(const SupervisorInput& in) {
       cy = last_cy_ + k * sy;
       raise(FaultCode::CorrectionRateClamped);
     }
+    len = std::hypot(cx, cy);
   }
   v.correction_x_mm = cx;
   v.correction_y_mm = cy;
+  v.correction_limit_mm = len;
   v.correction_clamped = v.has(FaultCode::CorrectionClamped) || v.has(FaultCode::CorrectionRateClamped);
   last_cx_ = cx;
   last_cy_ = cy;
+  last_len_ = len;
 
   for (FaultCode c : kBySeverity) {
     if (!v.has(c)) continue;

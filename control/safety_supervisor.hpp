@@ -46,11 +46,17 @@ struct SupervisorInput {
   bool in_contact = false;
   double correction_x_mm = 0;      // requested correction (corrected minus planned point), before
   double correction_y_mm = 0;      // clamping, in the frame of the path
+  // Scalar form, for loops that pass only the length: used when the vector above is (0, 0).
+  // Only the length is then limited (a change of direction is not seen).
+  double correction_mm = 0;        // |correction| requested, before clamping
   double robot_feedback_age_ms = 0;
   double force_sample_age_ms = 0;
   uint32_t force_status = 0;       // F/T status word; non-zero is a device fault
   uint64_t force_lost_total = 0;   // cumulative F/T sequence gaps (driver counter)
   uint64_t late_replies_total = 0; // cumulative late robot replies (driver counter)
+  // Alternatives for loops that keep their own rate / flag (added to the above):
+  double force_lost_per_s = 0;     // recent rate of sequence gaps: above the limit is a fault
+  bool late_reply = false;         // this cycle's robot reply was late (one event in the bucket)
   bool estimator_consistent = true;  // the estimator's windowed innovation test passed
 };
 
@@ -73,6 +79,7 @@ struct SupervisorVerdict {
   bool correction_clamped = false;        // the correction below differs from the requested one
   double correction_x_mm = 0;             // the correction the loop may apply this cycle
   double correction_y_mm = 0;
+  double correction_limit_mm = 0;         // the largest |correction| allowed this cycle (= its length)
   bool freeze_correction = false;         // estimator inconsistent: plain admittance, frozen correction
   bool has(FaultCode c) const { return (active >> static_cast<int>(c)) & 1u; }
 };
@@ -98,6 +105,7 @@ class SafetySupervisor {
   double contact_lost_since_s_ = -1;
   double last_t_s_ = -1;
   double last_cx_ = 0, last_cy_ = 0;    // correction applied in the previous cycle
+  double last_len_ = 0;                 // its length (the scalar form)
   double loss_bucket_ = 0, late_bucket_ = 0;
   uint64_t last_lost_ = 0, last_late_ = 0;
   bool counters_seen_ = false;

@@ -278,5 +278,35 @@ TEST(SafetySupervisor, AbortOutranksHoldOutranksClamp) {
   for (int i = 0; i < kFaultCodeCount; ++i) EXPECT_STRNE(fault_name(static_cast<FaultCode>(i)), "unknown");
 }
 
+// The scalar form (a loop that passes only |correction|): the length is limited the same way and
+// correction_limit_mm says by how much; a loop-side rate and a late-reply flag work as the totals.
+TEST(SafetySupervisor, ScalarCorrectionAndLoopSideRatesWorkToo) {
+  SafetyLimits lim;
+  lim.correction_rate_mm_per_s = 20;
+  lim.correction_max_mm = 5;
+  SafetySupervisor sup(lim);
+  SupervisorVerdict v;
+  for (int k = 0; k <= 400; ++k) {
+    SupervisorInput in = executing_in_contact(k);
+    in.correction_mm = 7.0;
+    v = sup.check(in);
+    ASSERT_NEAR(v.correction_limit_mm, std::min(5.0, 0.02 * k), 1e-9) << k;
+    ASSERT_TRUE(v.has(FaultCode::CorrectionClamped));
+    ASSERT_EQ(v.has(FaultCode::CorrectionRateClamped), k < 250) << k;
+  }
+  SupervisorInput in = executing_in_contact(401);
+  in.force_lost_per_s = 51;
+  EXPECT_EQ(sup.check(in).fault, FaultCode::ForceSequenceGaps);
+  SafetySupervisor late(lim);  // 10/s: a late reply every cycle overflows after 11 cycles
+  int tripped = -1;
+  for (int k = 0; k < 100 && tripped < 0; ++k) {
+    SupervisorInput li = executing_in_contact(k);
+    li.late_reply = true;
+    if (late.check(li).has(FaultCode::RobotLateReply)) tripped = k;
+  }
+  // Level after cycle k: (k + 1) - 0.01 k > 10 first at k = 10.
+  EXPECT_EQ(tripped, 10);
+}
+
 }  // namespace
 }  // namespace sram
