@@ -1,0 +1,157 @@
+// The job runner: one job on one cell, driven through the PackML state machine. `sram run` and
+// the operator app (`sram serve`) both use it; every method may be called from any thread (a
+// mutex the control loop never touches serialises them) and none waits for the loop.
+//
+//   JobRunner runner(factory, options);        // factory: the cell's devices for a job
+//   runner.load_job("data/jobs/paper.yaml");   // JOB.yaml: part, tool, process, estimator, prior
+//   LocateReport seed = runner.locate();       // grab a frame, locate the part (not ambiguous?)
+//   runner.accept_seed();                      // the operator agrees with the seed
+//   runner.command(PackmlCommand::Reset, 1);   // ids: the sender's; a repeated id is harmless
+//   runner.command(PackmlCommand::Start, 2);
+//   while (!runner.status().done) { ... runner.status() ... }   // never blocks the loop
+//   runner.summary();                          // summary.json once Complete / Aborted / Stopped
+//
+// What each PackML state does (the runner's job thread completes the acting states):
+//   Resetting   builds the runtime for the job and the accepted seed (devices connected) -> Idle
+//   Starting    starts the control loop, estimator and recorder threads                 -> Execute
+//   Execute     follows the path; path done                                             -> Completing
+//   Completing  stops the threads, drains the recorder, writes summary.json + figures   -> Complete
+//   Holding     the loop holds the tool on the path; robot at rest                      -> Held
+//   Unholding   the loop re-plans from the robot's measured pose (no jump)               -> Execute
+//   Stopping    holds, then stops the threads and writes what was recorded               -> Stopped
+//   Aborting    retracts along -u_n, stops the threads, writes what was recorded          -> Aborted
+//   Clearing    forgets the runtime and its faults                                       -> Stopped
+// The safety supervisor's Hold / Abort (control/safety_supervisor.hpp) arrive as commands with id
+// 0 and the fault as cause; clamps and freezes are listed in faults without a state change.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/io/scenario.hpp"
+#include "contact/devices/force_sensor.hpp"
+#include "control/devices/robot.hpp"
+#include "control/packml_state_machine.hpp"
+#include "control/runtime/device_stepper.hpp"
+#include "control/runtime/estimate_snapshot.hpp"
+#include "control/runtime/telemetry.hpp"
+#include "control/safety_supervisor.hpp"
+#include "vision/camera_model.hpp"
+#include "vision/devices/camera_device.hpp"
+
+namespace sram::app {
+
+/// The devices of a cell for one job, as the device factory opens them (drivers or simulated
+/// peers / twins; the simulated ones need the job's truth).
+struct CellDevices {
+  std::unique_ptr<Robot> robot;
+  std::unique_ptr<ForceSensor> force_sensor;
+  std::unique_ptr<CameraDevice> camera;
+  CameraModel camera_model;              // intrinsics + table extrinsics (CAMERA.yaml)
+  SafetyLimits safety;                   // safety.* of CELL.yaml
+  DeviceStepper* stepper = nullptr;      // in-process twins: advanced by the loop (else null)
+  std::string cell_name = "cell";        // for summary.json
+  bool simulated = false;                // truth.* of the job may be used (errors, figures)
+  std::vector<std::shared_ptr<void>> keep_alive;   // simulated peers and their worlds
+};
+
+/// Opens the cell's devices for a job; throws InputError naming the device and key on failure.
+using DeviceFactory = std::function<CellDevices(const Scenario& job)>;
+
+struct JobRunnerOptions {
+  std::string out_dir = "runs/job";      // dataset (out_dir/dataset), summary.json, figures
+  bool record = true;                    // write the dataset
+  bool lockstep = false;                 // virtual clock (tests, reproducible runs) instead of real time
+  double control_rate_hz = 0;            // > 0: overrides the job's controller.rate_hz
+};
+
+/// The camera's seed, shown to the operator before a job starts. Units of the contract (mm, deg).
+struct LocateReport {
+  bool ok = false;                       // located, not ambiguous
+  std::string error;                     // why not (device, image, part not in view, ambiguous)
+  Eigen::Vector3d pose_table = Eigen::Vector3d::Zero();   // part frame on the table: x_mm, y_mm, theta_deg
+  Eigen::Matrix3d P_table = Eigen::Matrix3d::Zero();
+  Vec4 rho_seed = Vec4::Zero();          // nominal part frame (theta in rad inside)
+  Mat4 P_seed = Mat4::Identity();
+  bool ambiguous = false;
+  double score = 0;
+  nlohmann::json json;                   // {"pose", "P", "sigma", "score", "ambiguous", "rho_seed", "sigma_seed", ...}
+};
+
+struct CommandAnswer {
+  bool accepted = false;
+  bool duplicate = false;
+  PackmlState state = PackmlState::Stopped;
+  std::string reason;                    // why refused (empty when accepted)
+};
+
+struct StateRecord {
+  double t_s = 0;                        // job time (s since the runner was created)
+  PackmlState state = PackmlState::Stopped;
+  std::string cause;
+};
+
+struct FaultRecord {
+  double t_s = 0;
+  FaultCode fault = FaultCode::None;
+  std::string effect;                    // "abort", "hold", "clamp", "freeze"
+  PackmlState state = PackmlState::Stopped;  // the state it happened in
+};
+
+/// Everything a screen shows, copied out (the reader never touches the loop's memory).
+struct JobStatus {
+  PackmlState state = PackmlState::Stopped;
+  uint8_t allowed = 0;                   // allowed_commands(state), bit i = PackmlCommand i
+  bool job_loaded = false, located = false, seed_accepted = false;
+  bool running = false;                  // the control loop is running
+  bool done = false;                     // Complete, Aborted, or Stopped after a run: summary() is ready
+  std::string job_name;
+  TelemetrySnapshot telemetry;           // the loop's newest
+  EstimateSnapshot estimate;             // the estimator's newest
+  std::vector<StateRecord> states;       // every transition so far
+  std::vector<FaultRecord> faults;
+  uint64_t records_written = 0, record_drops = 0, observation_drops = 0;
+};
+
+class JobRunner {
+ public:
+  JobRunner(DeviceFactory factory, JobRunnerOptions options);
+  ~JobRunner();   // stops the loop (Hold, then stop) if it still runs
+  JobRunner(const JobRunner&) = delete;
+  JobRunner& operator=(const JobRunner&) = delete;
+
+  /// Loads JOB.yaml (scenario keys; see data/jobs/). Only in Stopped, Idle, Complete or Aborted;
+  /// throws InputError naming the file and key. Forgets the previous seed.
+  void load_job(const std::string& job_yaml, const std::vector<std::string>& overrides = {});
+  /// Grabs one frame and locates the part (blocks the caller for the grab and fit, ~0.1 s; never
+  /// the loop). Needs a job; the report says what went wrong instead of throwing.
+  LocateReport locate();
+  /// Takes the located seed for the next Reset/Start. False (with reason) when there is none
+  /// or it is ambiguous.
+  bool accept_seed(std::string* reason = nullptr);
+  /// The job's own prior (prior.rho0 / prior.P0_sigma) instead of the camera.
+  void accept_config_prior();
+
+  /// A PackML command with the sender's id (0: none). Never blocks on the loop.
+  CommandAnswer command(PackmlCommand c, uint64_t id);
+  CommandAnswer command(const std::string& name, uint64_t id);   // "reset", "start", ...
+
+  JobStatus status() const;
+  /// Blocks the CALLER until the job is done (or timeout_s); true if done.
+  bool wait_done(double timeout_s);
+  /// summary.json of the finished job (null before).
+  nlohmann::json summary() const;
+  const JobRunnerOptions& options() const { return options_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  JobRunnerOptions options_;
+};
+
+}  // namespace sram::app
