@@ -64,10 +64,11 @@ struct CellDevices {
 using DeviceFactory = std::function<CellDevices(const Scenario& job)>;
 
 struct JobRunnerOptions {
-  std::string out_dir = "runs/job";      // dataset (out_dir/dataset), summary.json, figures
-  bool record = true;                    // write the dataset
-  bool lockstep = false;                 // virtual clock (tests, reproducible runs) instead of real time
-  double control_rate_hz = 0;            // > 0: overrides the job's controller.rate_hz
+  std::string out_dir = "runs/job";      // dataset (out_dir/dataset), summary.json, fig6/fig7.png
+  bool figures = true;                   // fig6.png / fig7.png (simulated cells: they need the truth)
+  int fifo_priority = 80;                // the loop thread's SCHED_FIFO priority (0: do not ask)
+  double rest_s = 0.1;                   // the command unchanged this long: the robot is at rest
+  double act_timeout_s = 5.0;            // an acting state that does not finish: completed anyway, said so
 };
 
 /// The camera's seed, shown to the operator before a job starts. Units of the contract (mm, deg).
@@ -97,7 +98,8 @@ struct StateRecord {
 };
 
 struct FaultRecord {
-  double t_s = 0;
+  double t_s = 0;                        // runner time when the job thread saw it
+  double job_t_s = 0;                    // job time of the control cycle that raised it
   FaultCode fault = FaultCode::None;
   std::string effect;                    // "abort", "hold", "clamp", "freeze"
   PackmlState state = PackmlState::Stopped;  // the state it happened in

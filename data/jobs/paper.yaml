@@ -1,0 +1,43 @@
+# The paper's Section IV job (Lloyd, Irani, Ahmadi: SRAM) for `sram run`. JOB.yaml holds the
+# scenario keys that describe the part, tool, process, estimator and prior; truth.* is used only
+# by simulated cells (the simulated peers' true part and tool). Units: mm, deg, N, N/m, Hz, s.
+part:
+  dxf: ../parts/paper_part.dxf
+  nominal_pose: {x_mm: -100.0, y_mm: -60.0, theta_deg: 0.0}   # part centred under the camera
+truth:                        # simulated cells only
+  rho: [2, 1, 4, -2]          # dx, dy, theta_deg, dr
+prior:
+  source: vision              # seed from the cell's camera (sram run locates the part)
+  rho0: [0, 0, 0, 0]
+  P0_sigma: [3, 3, 3, 2]      # mm, mm, deg, mm (with --config-prior)
+tool:
+  diameter_mm: 11.1125        # 7/16 in
+  stiffness_N_per_m: 20000    # true k_t (simulated cells); the estimator assumes it (1 + stiffness_error)
+  stiffness_error: 0.2
+  radius_tolerance_mm: 2.0    # 1 sigma of the tool radius prior (camera seed)
+process:
+  force_desired_N: 3
+  feed_mm_per_s: 20
+  spindle_rpm: 5000           # simulated cells: the spindle's force noise
+  noise_amplitude_N: 5
+  white_noise_N: 0.2
+  lead_in_mm: 8
+  overlap_mm: 30
+  start_fraction: 0.05
+controller:
+  rate_hz: 1000
+  m_a: 2                      # kg
+  b_a: 300                    # N s/m
+  k_a: 0                      # N/m
+sram:
+  rate_hz: 25
+  S_sigma_mm: [0.1, 0.1]
+  sigma_a0_mm: 3
+  sigma_a_min_mm: 0.01
+  j_a: 0.5
+  contact_model: exact
+  filter_cutoff_hz: 15
+  contact_threshold_N: 1.0
+camera:
+  file: ../cameras/overhead.yaml
+seed: 1
