@@ -55,13 +55,25 @@ sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.
 file(GLOB_RECURSE app_srcs CONFIGURE_DEPENDS app/*.cpp)
-list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/app/cli/main.cpp)
+list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/app/cli/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/app/cli/cmd_serve.cpp)
+list(FILTER app_srcs EXCLUDE REGEX "/app/web/")
 add_library(sram_app STATIC ${app_srcs})
 target_include_directories(sram_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sram_app PUBLIC sram_registration sram_contact sram_control sram_vision sram_calib
   yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT ${OpenCV_LIBS} sram_pcl)
+# The operator web app (app/web/ and `sram serve`) in a library of its own, so that only it sees
+# cpp-httplib (Debian's shared build and its compile definitions), SQLite and libsodium. It reads
+# its assets from app/web at run time (README, section "Operator web app").
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
+file(GLOB web_srcs CONFIGURE_DEPENDS app/web/*.cpp)
+add_library(sram_web STATIC ${web_srcs} app/cli/cmd_serve.cpp)
+target_link_libraries(sram_web PUBLIC sram_app Threads::Threads PRIVATE PkgConfig::HTTPLIB PkgConfig::SODIUM SQLite::SQLite3)
+set_source_files_properties(app/cli/cmd_serve.cpp PROPERTIES COMPILE_DEFINITIONS SRAM_WEB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_executable(sram app/cli/main.cpp)
-target_link_libraries(sram PRIVATE sram_app)
+target_link_libraries(sram PRIVATE sram_web sram_app)
 
 enable_testing()
 include(GoogleTest)
@@ -88,6 +100,19 @@ foreach(suite registration contact control calib vision app)
     gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+
+# The operator web app: HTTP-level tests (real server on 127.0.0.1, port 0) and a real-browser test
+# (Debian chromium headless + chromium-driver + python3-selenium) driving a whole job.
+file(GLOB web_test_srcs CONFIGURE_DEPENDS tests/web/*.cpp)
+if(web_test_srcs)
+  add_executable(test_web ${web_test_srcs})
+  target_link_libraries(test_web PRIVATE sram_web PkgConfig::HTTPLIB GTest::gtest_main)
+  target_compile_definitions(test_web PRIVATE SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  gtest_discover_tests(test_web DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  add_test(NAME web_browser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/web/browser_test.py
+           --sram $<TARGET_FILE:sram> --source ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(web_browser PROPERTIES TIMEOUT 300)
+endif()
 
 file(GLOB bench_srcs CONFIGURE_DEPENDS tests/bench/*.cpp)
 if(bench_srcs)

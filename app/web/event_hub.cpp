@@ -1,0 +1,176 @@
+#include "app/web/event_hub.hpp"
+
+#include <deque>
+
+namespace sram::web {
+
+using nlohmann::json;
+
+struct EventHub::Client {
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<std::string> state;   // never dropped (bounded: overflow drops the client)
+  std::string telemetry, video;    // latest value wins
+  bool dropped = false, fresh = true;
+};
+
+namespace {
+int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+// The base64 of a JPEG for an SSE data line (data lines cannot carry binary).
+std::string base64(const std::string& in) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const uint32_t v = (uint8_t(in[i]) << 16) | (uint8_t(in[i + 1]) << 8) | uint8_t(in[i + 2]);
+    out += t[v >> 18], out += t[(v >> 12) & 63], out += t[(v >> 6) & 63], out += t[v & 63];
+  }
+  if (i + 1 == in.size()) {
+    const uint32_t v = uint8_t(in[i]) << 16;
+    out += t[v >> 18], out += t[(v >> 12) & 63], out += "==";
+  } else if (i + 2 == in.size()) {
+    const uint32_t v = (uint8_t(in[i]) << 16) | (uint8_t(in[i + 1]) << 8);
+    out += t[v >> 18], out += t[(v >> 12) & 63], out += t[(v >> 6) & 63], out += '=';
+  }
+  return out;
+}
+}  // namespace
+
+EventHub::EventHub(CellService& cell, std::function<json()> snapshot, size_t max_state_queue)
+    : cell_(cell), snapshot_(std::move(snapshot)), max_state_queue_(max_state_queue) {
+  poller_ = std::thread([this] { poll_loop(); });
+}
+
+EventHub::~EventHub() { stop(); }
+
+void EventHub::stop() {
+  if (stop_.exchange(true)) return;
+  {
+    std::lock_guard<std::mutex> lock(m_);
+    for (auto& c : clients_) {
+      std::lock_guard<std::mutex> cl(c->m);
+      c->dropped = true;
+      c->cv.notify_all();
+    }
+  }
+  if (poller_.joinable()) poller_.join();
+}
+
+std::string EventHub::frame_sse(const std::string& event, const json& data) {
+  const uint64_t seq = ++seq_;
+  json d = data;
+  d["seq"] = seq;
+  return "id: " + std::to_string(seq) + "\nevent: " + event + "\ndata: " + d.dump() + "\n\n";
+}
+
+void EventHub::publish_state(const std::string& event, const json& data) {
+  std::lock_guard<std::mutex> lock(m_);
+  json d = data;
+  d["state_seq"] = ++state_seq_;  // consecutive: a browser that sees a gap reconnects
+  const std::string msg = frame_sse(event, d);
+  ++stats_.messages;
+  for (auto& c : clients_) {
+    std::lock_guard<std::mutex> cl(c->m);
+    if (c->dropped) continue;
+    if (c->state.size() >= max_state_queue_) {
+      c->dropped = true;  // it will reconnect and get a snapshot
+      ++stats_.clients_dropped;
+    } else {
+      c->state.push_back(msg);
+    }
+    c->cv.notify_all();
+  }
+}
+
+std::shared_ptr<EventHub::Client> EventHub::connect() {
+  auto c = std::make_shared<Client>();
+  const json snap = snapshot_();  // outside m_: it calls into the cell
+  std::lock_guard<std::mutex> lock(m_);
+  json d = snap;
+  d["state_seq"] = state_seq_;   // deltas follow from state_seq_ + 1
+  c->state.push_back(frame_sse("snapshot", d));
+  clients_.push_back(c);
+  ++stats_.clients;
+  return c;
+}
+
+void EventHub::disconnect(const std::shared_ptr<Client>& c) {
+  std::lock_guard<std::mutex> lock(m_);
+  clients_.remove(c);
+}
+
+bool EventHub::next(const std::shared_ptr<Client>& c, std::string& out, std::chrono::milliseconds wait) {
+  std::unique_lock<std::mutex> lock(c->m);
+  c->cv.wait_for(lock, wait, [&] { return c->dropped || !c->state.empty() || !c->telemetry.empty() || !c->video.empty(); });
+  if (c->dropped || stop_) return false;
+  out.clear();
+  while (!c->state.empty()) {
+    out += c->state.front();
+    c->state.pop_front();
+  }
+  out += c->telemetry;
+  out += c->video;
+  c->telemetry.clear();
+  c->video.clear();
+  return true;
+}
+
+HubStats EventHub::stats() const {
+  std::lock_guard<std::mutex> lock(m_);
+  HubStats s = stats_;
+  s.clients = clients_.size();
+  return s;
+}
+
+void EventHub::poll_loop() {
+  uint64_t frame_seq = 0;
+  auto next_beat = std::chrono::steady_clock::now();
+  while (!stop_) {
+    Telemetry t;
+    std::string tele, video;
+    if (cell_.telemetry(t)) {
+      json d = {{"sample_seq", t.sample_seq}, {"sample_wall_ms", t.sample_wall_ns * 1e-6}, {"t_s", t.t_s},
+                {"force_N", t.force_N}, {"force_desired_N", t.force_desired_N}, {"sigma_a_mm", t.sigma_a_mm},
+                {"gamma_a", t.gamma_a}, {"rho", t.rho}, {"sigma", t.sigma}, {"correction_mm", t.correction_mm},
+                {"tool", t.tool_xy}, {"command", t.command_xy}, {"path", t.path_xy}, {"progress", t.progress},
+                {"time_left_s", t.time_left_s}, {"loop_compute_us", t.loop_compute_us}};
+      tele = frame_sse("telemetry", d);
+    }
+    Frame f;
+    if (cell_.frame(frame_seq, f)) {
+      frame_seq = f.seq;
+      video = frame_sse("video", {{"frame", f.seq}, {"wall_ms", f.wall_ns * 1e-6}, {"width", f.width},
+                                  {"height", f.height}, {"jpeg", base64(*f.jpeg)}});
+    }
+    const auto now = std::chrono::steady_clock::now();
+    const bool beat = now >= next_beat;
+    std::string hb;
+    if (beat) {
+      next_beat = now + std::chrono::seconds(1);
+      hb = frame_sse("heartbeat", {{"wall_ms", wall_ns() * 1e-6}});
+    }
+    if (!tele.empty() || !video.empty() || beat) {
+      std::lock_guard<std::mutex> lock(m_);
+      for (auto& c : clients_) {
+        std::lock_guard<std::mutex> cl(c->m);
+        if (!tele.empty()) {
+          if (!c->telemetry.empty()) ++stats_.telemetry_replaced;
+          c->telemetry = tele;
+        }
+        if (!video.empty()) {
+          if (!c->video.empty()) ++stats_.video_replaced;
+          c->video = video;
+        }
+        if (beat) c->state.push_back(hb);  // heartbeats are tiny and in order with the state
+        c->cv.notify_all();
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+}  // namespace sram::web
