@@ -9,8 +9,9 @@ using nlohmann::json;
 struct EventHub::Client {
   std::mutex m;
   std::condition_variable cv;
-  std::deque<std::string> state;   // never dropped (bounded: overflow drops the client)
-  std::string telemetry, video;    // latest value wins
+  using Msg = std::pair<uint64_t, std::string>;  // seq, SSE text
+  std::deque<Msg> state;           // never dropped (bounded: overflow drops the client)
+  Msg telemetry, video;            // latest value wins (empty text: none)
   bool dropped = false, fresh = true;
 };
 
@@ -61,11 +62,20 @@ void EventHub::stop() {
 }
 
 std::string EventHub::frame_sse(const std::string& event, const json& data) {
-  const uint64_t seq = ++seq_;
-  json d = data;
-  d["seq"] = seq;
-  return "id: " + std::to_string(seq) + "\nevent: " + event + "\ndata: " + d.dump() + "\n\n";
+  return with_seq(event, data.dump());
 }
+
+// Numbers a message (m_ held by every caller, so that numbers follow the order of delivery).
+std::string EventHub::with_seq(const std::string& event, const std::string& data_object) {
+  const uint64_t seq = ++seq_;
+  const std::string s = std::to_string(seq);
+  const bool empty = data_object == "{}";
+  return "id: " + s + "\nevent: " + event + "\ndata: {\"seq\":" + s + (empty ? "" : ",") + data_object.substr(1) + "\n\n";
+}
+
+namespace {
+uint64_t seq_of(const std::string& sse) { return std::strtoull(sse.c_str() + 4, nullptr, 10); }  // "id: N"
+}  // namespace
 
 void EventHub::publish_state(const std::string& event, const json& data) {
   std::lock_guard<std::mutex> lock(m_);
@@ -80,7 +90,7 @@ void EventHub::publish_state(const std::string& event, const json& data) {
       c->dropped = true;  // it will reconnect and get a snapshot
       ++stats_.clients_dropped;
     } else {
-      c->state.push_back(msg);
+      c->state.emplace_back(seq_of(msg), msg);
     }
     c->cv.notify_all();
   }
@@ -92,7 +102,8 @@ std::shared_ptr<EventHub::Client> EventHub::connect() {
   std::lock_guard<std::mutex> lock(m_);
   json d = snap;
   d["state_seq"] = state_seq_;   // deltas follow from state_seq_ + 1
-  c->state.push_back(frame_sse("snapshot", d));
+  const std::string msg = frame_sse("snapshot", d);
+  c->state.emplace_back(seq_of(msg), msg);
   clients_.push_back(c);
   ++stats_.clients;
   return c;
@@ -105,17 +116,27 @@ void EventHub::disconnect(const std::shared_ptr<Client>& c) {
 
 bool EventHub::next(const std::shared_ptr<Client>& c, std::string& out, std::chrono::milliseconds wait) {
   std::unique_lock<std::mutex> lock(c->m);
-  c->cv.wait_for(lock, wait, [&] { return c->dropped || !c->state.empty() || !c->telemetry.empty() || !c->video.empty(); });
+  c->cv.wait_for(lock, wait, [&] {
+    return c->dropped || !c->state.empty() || !c->telemetry.second.empty() || !c->video.second.empty();
+  });
   if (c->dropped || stop_) return false;
+  // In sequence order: the state queue is in order; the two latest-value slots slot in by seq.
   out.clear();
+  auto slot = [&](Client::Msg& m, uint64_t before) {
+    if (!m.second.empty() && m.first < before) {
+      out += m.second;
+      m.second.clear();
+    }
+  };
   while (!c->state.empty()) {
-    out += c->state.front();
+    const uint64_t next_seq = c->state.front().first;
+    if (c->telemetry.first < c->video.first) slot(c->telemetry, next_seq), slot(c->video, next_seq);
+    else slot(c->video, next_seq), slot(c->telemetry, next_seq);
+    out += c->state.front().second;
     c->state.pop_front();
   }
-  out += c->telemetry;
-  out += c->video;
-  c->telemetry.clear();
-  c->video.clear();
+  if (c->telemetry.first < c->video.first) slot(c->telemetry, UINT64_MAX), slot(c->video, UINT64_MAX);
+  else slot(c->video, UINT64_MAX), slot(c->telemetry, UINT64_MAX);
   return true;
 }
 
@@ -129,43 +150,51 @@ HubStats EventHub::stats() const {
 void EventHub::poll_loop() {
   uint64_t frame_seq = 0;
   auto next_beat = std::chrono::steady_clock::now();
+  auto next_telemetry = next_beat;
   while (!stop_) {
     Telemetry t;
     std::string tele, video;
-    if (cell_.telemetry(t)) {
+    // At most 50 telemetry messages a second: each is the newest snapshot when it is sent, so
+    // its age is the loop's period at most; the plots need no more and a tablet is spared.
+    const auto now0 = std::chrono::steady_clock::now();
+    if (now0 >= next_telemetry && cell_.telemetry(t)) {
+      next_telemetry = now0 + std::chrono::milliseconds(20);
       json d = {{"sample_seq", t.sample_seq}, {"sample_wall_ms", t.sample_wall_ns * 1e-6}, {"t_s", t.t_s},
                 {"force_N", t.force_N}, {"force_desired_N", t.force_desired_N}, {"sigma_a_mm", t.sigma_a_mm},
                 {"gamma_a", t.gamma_a}, {"rho", t.rho}, {"sigma", t.sigma}, {"correction_mm", t.correction_mm},
                 {"tool", t.tool_xy}, {"command", t.command_xy}, {"path", t.path_xy}, {"progress", t.progress},
                 {"time_left_s", t.time_left_s}, {"loop_compute_us", t.loop_compute_us}};
-      tele = frame_sse("telemetry", d);
+      tele = d.dump();
     }
     Frame f;
     if (cell_.frame(frame_seq, f)) {
       frame_seq = f.seq;
-      video = frame_sse("video", {{"frame", f.seq}, {"wall_ms", f.wall_ns * 1e-6}, {"width", f.width},
-                                  {"height", f.height}, {"jpeg", base64(*f.jpeg)}});
+      video = json{{"frame", f.seq}, {"wall_ms", f.wall_ns * 1e-6}, {"width", f.width},
+                   {"height", f.height}, {"jpeg", base64(*f.jpeg)}}.dump();
     }
     const auto now = std::chrono::steady_clock::now();
     const bool beat = now >= next_beat;
     std::string hb;
     if (beat) {
       next_beat = now + std::chrono::seconds(1);
-      hb = frame_sse("heartbeat", {{"wall_ms", wall_ns() * 1e-6}});
+      hb = json{{"wall_ms", wall_ns() * 1e-6}}.dump();
     }
     if (!tele.empty() || !video.empty() || beat) {
       std::lock_guard<std::mutex> lock(m_);
+      if (!tele.empty()) tele = with_seq("telemetry", tele);
+      if (!video.empty()) video = with_seq("video", video);
+      if (beat) hb = with_seq("heartbeat", hb);
       for (auto& c : clients_) {
         std::lock_guard<std::mutex> cl(c->m);
         if (!tele.empty()) {
-          if (!c->telemetry.empty()) ++stats_.telemetry_replaced;
-          c->telemetry = tele;
+          if (!c->telemetry.second.empty()) ++stats_.telemetry_replaced;
+          c->telemetry = {seq_of(tele), tele};
         }
         if (!video.empty()) {
-          if (!c->video.empty()) ++stats_.video_replaced;
-          c->video = video;
+          if (!c->video.second.empty()) ++stats_.video_replaced;
+          c->video = {seq_of(video), video};
         }
-        if (beat) c->state.push_back(hb);  // heartbeats are tiny and in order with the state
+        if (beat) c->state.emplace_back(seq_of(hb), hb);  // heartbeats are tiny and in order with the state
         c->cv.notify_all();
       }
     }

@@ -47,7 +47,8 @@ class EventHub {
 
  private:
   void poll_loop();
-  std::string frame_sse(const std::string& event, const nlohmann::json& data);  // assigns seq
+  std::string frame_sse(const std::string& event, const nlohmann::json& data);  // assigns seq; m_ held
+  std::string with_seq(const std::string& event, const std::string& data_object);  // m_ held
 
   CellService& cell_;
   std::function<nlohmann::json()> snapshot_;

@@ -249,6 +249,8 @@ void WebServer::on_cell_event(const json& e) {
       row["faults"] = job_alarms_;
       row["seed"] = last_seed_;
     }
+    row["time_ns"] = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::system_clock::now().time_since_epoch()).count();
     row["part"] = s.value("part", "");
     row["recipe"] = s.value("recipe", json::object());
     for (const char* k : {"rho_final", "sigma_final", "rho_true", "error_final"})

@@ -65,7 +65,7 @@ document.querySelectorAll('#tabs button').forEach((b) => b.addEventListener('cli
 function showView(v) {
   document.querySelectorAll('#tabs button').forEach((b) => b.classList.toggle('active', b.dataset.view === v));
   document.querySelectorAll('.view').forEach((s) => s.classList.toggle('hidden', s.id !== 'view-' + v));
-  if (v === 'run') resizePlots();
+  if (v === 'run') { resizePlots(); drawTop(); }
 }
 
 // ---------- events ----------
@@ -301,9 +301,13 @@ $('commands').addEventListener('click', async (ev) => {
 
 const WINDOW_S = 30;
 const P = {};
+function plotWidth(id) {
+  const full = document.querySelector('.plots').clientWidth || 900;
+  return Math.max(280, id.startsWith('plot-rho') ? Math.floor(full / 2) - 6 : full - 4);
+}
 function mkPlot(id, title, series, scales) {
   const el = $(id);
-  const opts = {title, width: Math.max(300, el.clientWidth || 600), height: 170, series: [{}].concat(series),
+  const opts = {title, width: plotWidth(id), height: id.startsWith('plot-rho') ? 150 : 165, series: [{}].concat(series),
     scales: Object.assign({x: {time: false}}, scales || {}), legend: {live: false},
     axes: [{stroke: '#404040', grid: {stroke: '#c0c0c0'}}, {stroke: '#404040', grid: {stroke: '#c0c0c0'}}]};
   if (scales && scales.g) opts.axes.push({scale: 'g', side: 1, stroke: '#404040', grid: {show: false}});
@@ -321,7 +325,7 @@ function initPlots() {
 }
 function resetPlots() { for (const p of Object.values(P)) { p.data.forEach((a) => { a.length = 0; }); p.plot.setData(p.data); } }
 function resizePlots() {
-  for (const [id, p] of Object.entries(P)) p.plot.setSize({width: Math.max(300, $(id).clientWidth), height: 170});
+  for (const [id, p] of Object.entries(P)) p.plot.setSize({width: plotWidth(id), height: id.startsWith('plot-rho') ? 150 : 165});
 }
 function push(id, t, values) {
   const d = P[id].data;
