@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <sstream>
 #include <cstdlib>
 #include <algorithm>
 #include <functional>
@@ -74,6 +75,19 @@ double number(const Pair& p, const std::string& name, const std::string& entity)
   return v;
 }
 
+// A whole number in [lo, hi] (flags, degrees, units): never cast an arbitrary double to int.
+int integer(const Pair& p, const std::string& name, const std::string& entity, double lo, double hi) {
+  const double v = number(p, name, entity);
+  if (v != std::floor(v) || v < lo || v > hi) {
+    std::ostringstream msg;
+    msg << "expected a whole number in [" << lo << ", " << hi << "] for group code " << p.code << " of " << entity
+        << ", got '" << p.value << "'";
+    throw InputError(located(name, p.line + 1, msg.str()));
+  }
+  return static_cast<int>(v);
+}
+constexpr double kFlagMax = 65535;  // group codes 70-78 are 16-bit integers
+
 // One entity: its type, the line of its "0" code and its group pairs.
 struct Entity {
   std::string type;
@@ -93,6 +107,10 @@ class Reader {
   double num(const Entity& e, int code, double fallback) const {
     const Pair* p = e.find(code);
     return p ? number(*p, name_, e.type) : fallback;
+  }
+  int flags(const Entity& e, int code) const {
+    const Pair* p = e.find(code);
+    return p ? integer(*p, name_, e.type, -32768, kFlagMax) : 0;
   }
   double need(const Entity& e, int code) const {
     const Pair* p = e.find(code);
@@ -219,6 +237,10 @@ class Reader {
       out_.warnings.push_back(located(name_, e.line, "degenerate ELLIPSE dropped"));
       return;
     }
+    // Parameters far outside one turn (never written by CAD, but a number) are wrapped first so
+    // the loop below ends and the chord count stays bounded; the curve is the same.
+    if (std::abs(t0) > 8.0 * M_PI) t0 = std::fmod(t0, 2.0 * M_PI);
+    if (std::abs(t1) > 8.0 * M_PI) t1 = std::fmod(t1, 2.0 * M_PI);
     while (t1 <= t0) t1 += 2.0 * M_PI;
     const bool full = std::abs(t1 - t0 - 2.0 * M_PI) < 1e-12;
     const Vec2 minor = s * ratio * Vec2(-major.y(), major.x());  // (N x major) * ratio
@@ -234,8 +256,8 @@ class Reader {
     std::vector<Vec2> ctrl;
     int fit_points = 0;
     for (const Pair& p : e.pairs) {
-      if (p.code == 70) flags = static_cast<int>(number(p, name_, e.type));
-      if (p.code == 71) degree = static_cast<int>(number(p, name_, e.type));
+      if (p.code == 70) flags = integer(p, name_, e.type, -32768, kFlagMax);
+      if (p.code == 71) degree = integer(p, name_, e.type, 0, 100);
       if (p.code == 40) knots.push_back(number(p, name_, e.type));
       if (p.code == 41) weights.push_back(number(p, name_, e.type));
       if (p.code == 10) ctrl.push_back(Vec2(number(p, name_, e.type), 0.0));
@@ -326,9 +348,9 @@ class Reader {
           bulge.back() = number(p, name_, t);
         }
       }
-      polyline(e, v, bulge, static_cast<int>(num(e, 70, 0)) & 1, extrusion(e));
+      polyline(e, v, bulge, flags(e, 70) & 1, extrusion(e));
     } else if (t == "POLYLINE") {
-      const int flags = static_cast<int>(num(e, 70, 0));
+      const int flags = this->flags(e, 70);
       if (flags & (16 | 64)) {
         out_.warnings.push_back(located(name_, e.line, "POLYLINE mesh/polyface ignored"));
         return;
@@ -336,7 +358,7 @@ class Reader {
       std::vector<Vec2> v;
       std::vector<double> bulge;
       for (const Entity& x : vertices) {
-        if (static_cast<int>(num(x, 70, 0)) & 16) continue;  // spline frame control point
+        if (this->flags(x, 70) & 16) continue;  // spline frame control point
         v.push_back(point(x, 10));
         bulge.push_back(num(x, 42, 0.0));
       }
@@ -391,7 +413,7 @@ DxfDrawing parse_dxf(const std::string& text, const std::string& name) {
     if (section == "HEADER") {
       for (; i < n && !(pairs[i].code == 0 && pairs[i].value == "ENDSEC"); ++i) {
         if (pairs[i].code == 9 && pairs[i].value == "$INSUNITS" && i + 1 < n) {
-          out.insunits = static_cast<int>(number(pairs[i + 1], name, "$INSUNITS"));
+          out.insunits = integer(pairs[i + 1], name, "$INSUNITS", -32768, kFlagMax);
           out.mm_per_unit = mm_per_unit(out.insunits, name, pairs[i + 1].line + 1);
         }
       }

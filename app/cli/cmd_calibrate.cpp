@@ -15,6 +15,7 @@
 
 #include "app/io/camera_yaml.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/io/part_loader.hpp"
 #include "app/report/report.hpp"
 #include "calib/camera_calibration.hpp"
@@ -82,7 +83,7 @@ void add_camera(CLI::App& cal) {
   auto* cmd = cal.add_subcommand("camera", "Intrinsics from chessboard images (OpenCV calibrateCamera)");
   cmd->add_option("IMAGES", a->images, "Chessboard images")->required();
   cmd->add_option("--board", a->board, "Inner corners COLSxROWS, e.g. 9x6")->required();
-  cmd->add_option("--square", a->square, "Square size, mm")->required();
+  cmd->add_option("--square", a->square, "Square size, mm")->required()->check(positive());
   cmd->add_option("--out", a->out, "CAMERA.yaml to write (default ./CAMERA.yaml)");
   cmd->add_flag("--fix-aspect-ratio", a->fix_aspect, "Keep fx/fy = 1 (OpenCV's CALIB_FIX_ASPECT_RATIO)");
   cmd->add_option("--table", a->table, "Image of the board lying on the table: adds table_extrinsics");
@@ -173,8 +174,8 @@ void add_tool(CLI::App& cal) {
   };
   auto a = std::make_shared<Args>();
   auto* cmd = cal.add_subcommand("tool", "Tool-radius prior from the diameter and its tolerance (+-MM, uniform)");
-  cmd->add_option("--diameter", a->diameter, "Nominal tool diameter, mm")->required();
-  cmd->add_option("--tolerance", a->tolerance, "Diameter tolerance +-, mm")->required();
+  cmd->add_option("--diameter", a->diameter, "Nominal tool diameter, mm")->required()->check(positive());
+  cmd->add_option("--tolerance", a->tolerance, "Diameter tolerance +-, mm")->required()->check(at_least(0));
   cmd->add_option("--out", a->out, "Scenario YAML fragment to write (default: print it)");
   cmd->callback([a] {
     const ToolRadiusPrior p = tool_radius_prior(a->diameter, a->tolerance);

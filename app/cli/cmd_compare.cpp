@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/sim/compare.hpp"
 #include "app/io/part_loader.hpp"
 #include "app/report/report.hpp"
@@ -20,12 +21,14 @@ void add_compare_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "compare", "SRAM vs PCL ICP (point-to-point, point-to-plane) vs the seed alone, on the same contact data");
   cmd->add_option("scenario", args->scenario, "Scenario YAML")->required();
-  cmd->add_option("--runs", args->runs, "Repetitions with fresh noise (seed, seed + 1, ...)");
+  cmd->add_option("--runs", args->runs, "Repetitions with fresh noise (seed, seed + 1, ...)")->check(whole_at_least(1));
   cmd->add_option("--out", args->out, "Output folder (default runs/<scenario-name>-compare)");
-  cmd->add_option("--seed", args->seed, "Base random seed (overrides the scenario's seed)");
+  cmd->add_option("--seed", args->seed, "Base random seed (overrides the scenario's seed)")
+      ->check(whole_at_least(0, 4294967295.0));
   cmd->add_option("--set", args->sets, "Override a scenario key: dotted.key=value (repeatable)");
   cmd->add_option("--coverage", args->coverages, "Fractions of the lap covered (default 0.1 0.25 0.5 1)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(positive(1.0));
   cmd->add_option("--prior", args->prior, "Seed of every method: vision (simulated camera) or config");
   cmd->callback([args] {
     if (args->runs < 1) throw InputError("compare: --runs must be at least 1, got " + std::to_string(args->runs));

@@ -9,6 +9,7 @@
 
 #include "app/io/camera_yaml.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/io/part_loader.hpp"
 #include "app/report/report.hpp"
 #include "registration/error.hpp"
@@ -25,7 +26,8 @@ void add_locate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("locate", "Pose of the part on the table from one camera image (no markers)");
   cmd->add_option("IMAGE", args->image, "Camera image (8- or 16-bit, grey or colour)")->required();
   cmd->add_option("--part", args->part, "DXF drawing of the part")->required();
-  cmd->add_option("--part-index", args->index, "Which part of the drawing (0 = largest; default the largest)");
+  cmd->add_option("--part-index", args->index, "Which part of the drawing (0 = largest; default the largest)")
+      ->check(whole_at_least(-1, 1e6));
   cmd->add_option("--camera", args->camera, "CAMERA.yaml (intrinsics and table_extrinsics)")->required();
   cmd->add_option("--out", args->out, "Write the JSON here instead of printing it");
   cmd->callback([args] {

@@ -2,6 +2,7 @@
 #include <thread>
 
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/sim/montecarlo.hpp"
 #include "app/io/part_loader.hpp"
 #include "app/report/report.hpp"
@@ -19,12 +20,12 @@ void add_montecarlo_command(CLI::App& app) {
   auto args = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("montecarlo", "Monte Carlo study: truth drawn from the prior, fresh noise per run");
   cmd->add_option("scenario", args->scenario, "Scenario YAML");
-  cmd->add_option("--runs", args->runs, "Number of runs in the whole study")->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", args->seed, "Base seed (run i uses seed + i)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--runs", args->runs, "Number of runs in the whole study")->check(whole_at_least(1));
+  cmd->add_option("--seed", args->seed, "Base seed (run i uses seed + i)")->check(whole_at_least(0, 4294967295.0));
   cmd->add_option("--out", args->out, "Output folder (default runs/<scenario-name>-montecarlo)");
   cmd->add_option("--shard", args->shard, "Run only the K-th of M disjoint slices (K = 1..M)");
   cmd->add_option("--set", args->sets, "Override a scenario key: dotted.key=value (repeatable)");
-  cmd->add_option("--jobs", args->jobs, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--jobs", args->jobs, "Threads (default: all cores)")->check(whole_at_least(0, 4096));
   cmd->add_option("--merge", args->merge, "Merge the montecarlo.json of these shard folders into --out")->expected(1, -1);
   cmd->callback([args] {
     if (!args->merge.empty()) {

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/io/part_loader.hpp"
 
 namespace sram::app {
@@ -17,7 +18,7 @@ void add_parts_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("parts", "List the parts (closed outlines with their holes) of a DXF drawing");
   cmd->add_option("file", args->dxf, "DXF drawing")->required();
   cmd->add_option("--tolerance", args->tolerance_mm, "Endpoint gap joined when chaining, mm")
-      ->check(CLI::Range(1e-9, 100.0));
+      ->check(positive(100.0));
   cmd->add_flag("--json", args->json, "Print JSON instead of a table");
   cmd->callback([args] {
     const LoadedDrawing d = load_drawing(args->dxf, args->tolerance_mm);

@@ -2,6 +2,7 @@
 #include <filesystem>
 
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/io/dataset.hpp"
 #include "app/io/part_loader.hpp"
 #include "app/sim/simulate.hpp"
@@ -19,7 +20,7 @@ void add_simulate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Closed-loop contouring simulation: nominal admittance vs SRAM");
   cmd->add_option("scenario", args->scenario, "Scenario YAML")->required();
   cmd->add_option("--out", args->out, "Output folder (default runs/<scenario-name>)");
-  cmd->add_option("--seed", args->seed, "Random seed (overrides the scenario's seed)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", args->seed, "Random seed (overrides the scenario's seed)")->check(whole_at_least(0, 4294967295.0));
   cmd->add_option("--set", args->sets, "Override a scenario key: dotted.key=value (repeatable)");
   cmd->add_option("--record", args->record, "Also write the SRAM run as an image+force dataset into this folder");
   cmd->callback([args] {

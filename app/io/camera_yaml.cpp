@@ -31,6 +31,10 @@ struct Reader {
     if (!std::isfinite(v)) fail(n, key, "must be finite");
     return v;
   }
+  std::string text(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(n, key, "expected a string");
+    return n.as<std::string>();
+  }
   std::vector<double> numbers(const YAML::Node& n, const std::string& key, size_t count) const {
     if (!n.IsSequence()) fail(n, key, "expected a list of " + std::to_string(count) + " numbers");
     if (n.size() != count)
@@ -43,13 +47,16 @@ struct Reader {
   std::vector<double> matrix(const YAML::Node& root, const std::string& key, int rows, int cols) const {
     const YAML::Node m = need(root, key, key);
     if (!m.IsMap()) fail(m, key, "expected {rows, cols, data}");
-    const int r = static_cast<int>(number(need(m, "rows", key + ".rows"), key + ".rows"));
-    const int c = static_cast<int>(number(need(m, "cols", key + ".cols"), key + ".cols"));
+    // Compared as read (a huge or fractional size must not be cast to int first).
+    const double r = number(need(m, "rows", key + ".rows"), key + ".rows");
+    const double c = number(need(m, "cols", key + ".cols"), key + ".cols");
     // A 5-vector may be written 1x5 or 5x1.
     const bool ok = (r == rows && c == cols) || (rows == 1 && r == cols && c == 1);
-    if (!ok)
-      fail(m, key, "expected " + std::to_string(rows) + "x" + std::to_string(cols) + ", got " + std::to_string(r) +
-                       "x" + std::to_string(c));
+    if (!ok) {
+      std::ostringstream got;
+      got << r << "x" << c;
+      fail(m, key, "expected " + std::to_string(rows) + "x" + std::to_string(cols) + ", got " + got.str());
+    }
     return numbers(need(m, "data", key + ".data"), key + ".data", static_cast<size_t>(rows * cols));
   }
 };
@@ -66,11 +73,11 @@ CameraModel parse_camera_yaml(const std::string& text, const std::string& where)
   const Reader rd{where};
   if (!root.IsMap()) throw InputError(located(where, 1, "a camera file must be a YAML map"));
   CameraModel cam;
-  if (root["camera_name"]) cam.name = root["camera_name"].as<std::string>();
+  if (root["camera_name"]) cam.name = rd.text(root["camera_name"], "camera_name");
   const double w = rd.number(rd.need(root, "image_width", "image_width"), "image_width");
   const double h = rd.number(rd.need(root, "image_height", "image_height"), "image_height");
-  if (w < 1 || h < 1 || w != std::floor(w) || h != std::floor(h))
-    rd.fail(root["image_width"], "image_width/image_height", "must be positive integers");
+  if (w < 1 || h < 1 || w > 1e5 || h > 1e5 || w != std::floor(w) || h != std::floor(h))
+    rd.fail(root["image_width"], "image_width/image_height", "must be positive integers (at most 100000)");
   cam.width = static_cast<int>(w);
   cam.height = static_cast<int>(h);
   const auto K = rd.matrix(root, "camera_matrix", 3, 3);
@@ -95,7 +102,7 @@ CameraModel parse_camera_yaml(const std::string& text, const std::string& where)
         pv["names"].size() != pv["errors"].size())
       rd.fail(pv, "per_view_error_px", "expected {names: [...], errors: [...]} of equal length");
     for (size_t i = 0; i < pv["names"].size(); ++i) {
-      cam.view_names.push_back(pv["names"][i].as<std::string>());
+      cam.view_names.push_back(rd.text(pv["names"][i], "per_view_error_px.names"));
       cam.per_view_error_px.push_back(rd.number(pv["errors"][i], "per_view_error_px.errors"));
     }
   }

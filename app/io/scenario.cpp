@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <algorithm>
 #include <map>
@@ -217,9 +218,18 @@ std::string scenario_yaml(const Scenario& s) {
 
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides) {
   if (!fs::is_regular_file(yaml_path)) throw InputError(located(yaml_path, 0, "cannot open scenario file"));
+  std::ifstream in(yaml_path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw InputError(located(yaml_path, 0, "cannot read scenario file"));
+  return parse_scenario(text.str(), yaml_path, overrides);
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
+                        const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(yaml_path);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(located(yaml_path, e.mark.line + 1, "not valid YAML: " + e.msg));
   }

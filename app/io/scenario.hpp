@@ -71,6 +71,10 @@ struct Scenario {
 /// Reads the YAML file, applies `overrides` ("dotted.key=value", YAML syntax for the value) and
 /// checks every value. Throws InputError naming the file and the key on any problem.
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides = {});
+/// The same from the YAML text in memory; `yaml_path` names it in errors and is the folder that
+/// relative part.dxf / camera.file resolve against (the file is not read).
+Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
+                        const std::vector<std::string>& overrides = {});
 
 /// The scenario as YAML text with every key of Scenario (full double precision), so that
 /// load_scenario of the text gives the same scenario back. part.dxf and camera.file are written

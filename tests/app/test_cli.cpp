@@ -236,3 +236,47 @@ TEST_F(Cli, CalibrateStiffnessFitsTheLogAndNamesABadLine) {
 }
 
 }  // namespace
+
+namespace {
+
+// Every numeric option refuses a bad value with a sentence that states the rule and the value
+// given (CLI11's own ranges printed the 309 digits of the largest double), and exits non-zero
+// before doing anything.
+TEST_F(Cli, NumericOptionsSayWhatTheyAccept) {
+  struct Case {
+    std::string args, expected;
+  };
+  const std::string paper = kPaperYaml, dxf = kSource + "/data/parts/two_parts.dxf";
+  const std::vector<Case> cases{
+      {"montecarlo " + paper + " --runs 0", "--runs: must be at least 1, got 0"},
+      {"montecarlo " + paper + " --runs -3", "--runs: must be at least 1, got -3"},
+      {"montecarlo " + paper + " --runs 2.5", "--runs: must be a whole number (at least 1), got '2.5'"},
+      {"montecarlo " + paper + " --runs many", "--runs: must be a whole number (at least 1), got 'many'"},
+      {"montecarlo " + paper + " --runs 2 --jobs -1", "--jobs: must be between 0 and 4096, got -1"},
+      {"montecarlo " + paper + " --runs 2 --seed -5", "--seed: must be between 0 and 4294967295, got -5"},
+      {"simulate " + paper + " --seed 4294967296", "--seed: must be between 0 and 4294967295, got 4294967296"},
+      {"compare " + paper + " --runs 0", "--runs: must be at least 1, got 0"},
+      {"compare " + paper + " --coverage 0.5,1.5", "--coverage: must be greater than 0 and at most 1, got 1.5"},
+      {"parts " + dxf + " --tolerance 0", "--tolerance: must be greater than 0 and at most 100, got 0"},
+      {"parts " + dxf + " --tolerance nan", "--tolerance: must be a number (greater than 0 and at most 100), got 'nan'"},
+      {"locate x.png --part " + dxf + " --camera c.yaml --part-index -2",
+       "--part-index: must be between -1 and 1000000, got -2"},
+      {"calibrate camera a.png --board 9x6 --square -1", "--square: must be greater than 0, got -1"},
+      {"calibrate tool --diameter 0 --tolerance 0.1", "--diameter: must be greater than 0, got 0"},
+      {"calibrate tool --diameter 10 --tolerance -0.1", "--tolerance: must be at least 0, got -0.1"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE("sram " + c.args);
+    const Result r = sram(c.args + " --out out");
+    EXPECT_NE(r.status, 0);
+    EXPECT_TRUE(contains(r.err, c.expected)) << r.err;
+    EXPECT_FALSE(contains(r.err, "179769")) << r.err;
+    EXPECT_LT(r.err.size(), 300u) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  // The bounds themselves are accepted.
+  const Result tool = sram("calibrate tool --diameter 10 --tolerance 0");
+  EXPECT_EQ(tool.status, 0) << tool.err;
+}
+
+}  // namespace

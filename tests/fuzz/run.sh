@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets if needed (build-fuzz/, clang, -DSRAM_FUZZ=ON) and runs every one of
+# them (or the ones named) for SECONDS each. Exits non-zero if any target finds a crash, a
+# sanitizer report, an uncaught exception, a hang (-timeout), a leak or an out-of-memory.
+#
+#   tests/fuzz/run.sh SECONDS [TARGET...]        e.g. tests/fuzz/run.sh 15   or   run.sh 600 dxf
+#   SRAM_FUZZ_RUNS=1000000 tests/fuzz/run.sh 3600 dxf   stops after that many executions
+#   SRAM_FUZZ_MAX_LEN (default 8192): largest generated input, bytes (seeds are longer)
+#
+# Each target starts from its seeds (tests/fuzz/corpus/<target>/, read-only) and a working corpus
+# build-fuzz/corpus/<target>/ that keeps what earlier runs found. A finding is written to
+# build-fuzz/artifacts/<target>/ (crash-*, timeout-*, leak-*, oom-*); reproduce it with
+#   build-fuzz/tests/fuzz/fuzz_<target> build-fuzz/artifacts/<target>/crash-...
+set -uo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+seconds="${1:?usage: tests/fuzz/run.sh SECONDS [TARGET...]}"
+shift
+build="${SRAM_FUZZ_BUILD:-$root/build-fuzz}"
+
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DSRAM_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "${launcher[@]}" >/dev/null || exit 2
+fi
+cmake --build "$build" --target fuzz_all -j"${SRAM_JOBS:-2}" >"$build/fuzz-build.log" 2>&1 ||
+  { tail -40 "$build/fuzz-build.log"; echo "fuzz: build failed"; exit 2; }
+
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  for f in "$here"/fuzz_*.cpp; do n="$(basename "$f" .cpp)"; targets+=("${n#fuzz_}"); done
+fi
+
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:allocator_may_return_null=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
+runs=()
+[ -n "${SRAM_FUZZ_RUNS:-}" ] && runs=(-runs="$SRAM_FUZZ_RUNS")
+
+failed=0
+printf '%-18s %12s %8s %8s  %s\n' target execs seconds exec/s result
+for t in "${targets[@]}"; do
+  exe="$build/tests/fuzz/fuzz_$t"
+  [ -x "$exe" ] || { echo "fuzz: no target '$t' ($exe)"; failed=1; continue; }
+  work="$build/corpus/$t" art="$build/artifacts/$t" log="$build/logs/$t.log"
+  mkdir -p "$work" "$art" "$(dirname "$log")"
+  seeds=("$here/corpus/$t")
+  # Third-party drawings next to the checkout (some GPL, so not copied into the repository).
+  [ "$t" = dxf ] && [ -d "$root/../shared/data/dxf" ] && seeds+=("$root/../shared/data/dxf")
+  start=$(date +%s%N)
+  "$exe" -max_total_time="$seconds" "${runs[@]}" -max_len="${SRAM_FUZZ_MAX_LEN:-8192}" -rss_limit_mb=2048 \
+    -malloc_limit_mb=2048 -timeout=10 \
+    -print_final_stats=1 -artifact_prefix="$art/" "$work" "${seeds[@]}" >"$log" 2>&1
+  rc=$?
+  ms=$((($(date +%s%N) - start) / 1000000))
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
+  execs=${execs:-0}
+  rate=$((execs * 1000 / (ms > 0 ? ms : 1)))
+  if [ $rc -eq 0 ]; then
+    result=ok
+  else
+    result="FOUND (exit $rc): $(grep -m1 -oE 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)[^$]*|runtime error:.*|terminate called.*' "$log" | head -c 160)"
+    failed=1
+  fi
+  printf '%-18s %12s %8s %8s  %s\n' "$t" "$execs" "$((ms / 1000)).$((ms % 1000 / 100))" "$rate" "$result"
+  if [ $rc -ne 0 ]; then
+    grep -A25 -m1 -E '==ERROR|runtime error|terminate called|ALARM|out-of-memory' "$log" | head -40
+    ls -t "$art" | head -3 | sed "s|^|  artifact: $art/|"
+  fi
+done
+exit $failed
