@@ -129,5 +129,100 @@ TEST(CadModel, PaperPartFromItsDxf) {
   EXPECT_NEAR(model.closest_point({-2, -2}).distance, std::sqrt(8.0), 1e-12);  // the sharp corner
 }
 
+std::vector<Part> shared_parts(const std::string& file) {
+  std::ifstream in(std::string(SRAM_SHARED_DIR) + "/data/dxf/" + file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return build_parts(parse_dxf(ss.str(), file).primitives, 1e-3, nullptr);
+}
+
+// The grid on third-party outlines (192, 378 and 30 pieces) against the brute force at the
+// awkward spots: exactly on cell borders and corners, on the outline and its vertices, far
+// outside the grid, deep inside the part and inside its holes.
+TEST(CadModel, GridEqualsBruteForceOnThirdPartyOutlines) {
+  const std::vector<Part> parts = shared_parts("d2g_fraesen_test_02_2004.dxf");
+  ASSERT_EQ(parts.size(), 3u);
+  ASSERT_EQ(parts[0].outer.size(), 192u);
+  ASSERT_EQ(parts[1].outer.size(), 378u);
+  ASSERT_EQ(parts[2].holes.size(), 4u);
+  for (const Part& part : parts) {
+    const Loop& loop = part.outer;
+    const CadModel model(loop);
+    ASSERT_GT(model.cells(), 0u);
+    const auto box = bounding_box(loop);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> s01(0, 1), off(-30, 30), u(-1, 1);
+    std::vector<Vec2> q;
+    // Near the outline, and the same points snapped to a lattice of the cell size.
+    const double c = model.cell_mm();
+    for (int k = 0; k < 400; ++k) {
+      const Vec2 p = point_at(loop[k % loop.size()], s01(rng)) + Vec2(off(rng), off(rng)) * 0.3;
+      for (const Vec2& corner : {Vec2(std::floor(p.x() / c) * c, std::floor(p.y() / c) * c), p})
+        q.push_back(corner);
+    }
+    for (const Primitive& p : loop) {  // on the curve, at vertices, just beside them
+      q.push_back(p.a);
+      q.push_back(point_at(p, 0.5));
+      q.push_back(p.a + Vec2(1e-7, -1e-7));
+    }
+    for (int k = 0; k < 300; ++k)  // far away, including beyond the grid
+      q.push_back(0.5 * (box.first + box.second) + Vec2(u(rng), u(rng)) * 3.0 * (box.second - box.first).norm());
+    for (const Loop& hole : part.holes)  // inside the holes
+      for (const Primitive& p : hole) q.push_back(0.5 * (p.a + point_at(p, 0.5)) + 0.25 * (0.5 * (bounding_box(hole).first + bounding_box(hole).second) - p.a));
+    for (int k = 0; k < 300; ++k)  // anywhere in the bounding box (inside the material too)
+      q.push_back(box.first + Vec2(s01(rng), s01(rng)).cwiseProduct(box.second - box.first));
+    for (const Vec2& x : q) {
+      expect_same(model.closest_point(x), closest_point(loop, x));
+      if (::testing::Test::HasFailure()) {
+        ADD_FAILURE() << "query " << x.transpose() << " on the " << loop.size() << "-piece outline";
+        return;
+      }
+    }
+  }
+}
+
+// Cell borders exactly: queries on the grid lines of the model's own lattice (recovered from
+// the cell size and the documented margin) must not fall between two cells' lists.
+TEST(CadModel, GridEqualsBruteForceOnCellLines) {
+  const Loop loop = shared_parts("d2g_fraesen_test_02_2004.dxf").at(0).outer;
+  const CadModel model(loop);
+  const auto box = bounding_box(loop);
+  const double margin = 0.1 * (box.second - box.first).norm() + 20.0;
+  const Vec2 lo = box.first - Vec2::Constant(margin);
+  const double c = model.cell_mm();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> s01(0, 1);
+  int n = 0;
+  for (const Primitive& p : loop) {
+    const Vec2 near = point_at(p, s01(rng));
+    const Vec2 g = (near - lo) / c;
+    const Vec2 corner = lo + c * Vec2(std::round(g.x()), std::round(g.y()));
+    for (const Vec2& x : {corner, Vec2(corner.x(), near.y()), Vec2(near.x(), corner.y())}) {
+      expect_same(model.closest_point(x), closest_point(loop, x));
+      ++n;
+    }
+    if (::testing::Test::HasFailure()) return;
+  }
+  EXPECT_EQ(n, 3 * 192);
+}
+
+// The clearance is a true lower bound: no non-adjacent piece comes closer to any point of piece i.
+TEST(CadModel, ClearanceIsALowerBoundOnARealOutline) {
+  const Loop loop = shared_parts("d2g_fraesen_test_02_2004.dxf").at(1).outer;
+  const CadModel model(loop);
+  const int n = static_cast<int>(loop.size());
+  for (int i = 0; i < n; i += 7) {
+    const double c = model.clearance(i);
+    ASSERT_GE(c, 0.0);
+    for (int k = 0; k <= 50; ++k) {
+      const Vec2 p = point_at(loop[i], k / 50.0);
+      for (int j = 0; j < n; ++j) {
+        if (j == i || j == (i + 1) % n || j == (i + n - 1) % n) continue;
+        ASSERT_GE(closest_point(loop[j], p).distance, c - 1e-12) << "pieces " << i << ", " << j;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sram
