@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "registration/cad_model.hpp"
@@ -83,11 +84,30 @@ struct Interval {
   double s0, s1;
 };
 
+// Whether q (not on the outline) lies outside the CCW loop, from its closest point alone: the open
+// segment from q to its closest point holds no point of the outline, so q is on the side the
+// outline's local geometry gives. On a piece's interior that is the side of its outward normal;
+// at a vertex q lies in the cone {w.t1 >= 0, w.t2 <= 0} (w = q - vertex, t1 / t2 the tangents
+// in / out), outside for a left turn, inside for a right turn, and w.(n1 + n2) (the outward
+// normals) has that sign throughout the cone. Cusps fall back to the even-odd test.
+bool outside(const Loop& loop, const ClosestPoint& cp, const Vec2& q) {
+  const int n = static_cast<int>(loop.size());
+  const int i = cp.primitive;
+  const Vec2 w = q - cp.point;
+  if (cp.feature.kind != Feature::Kind::Point) return w.dot(right_of(tangent_at(loop[i], cp.s))) > 0.0;
+  const int in = cp.s < 0.5 ? (i + n - 1) % n : i;
+  const int out = cp.s < 0.5 ? i : (i + 1) % n;
+  const Vec2 nn = right_of(tangent_at(loop[in], 1.0)) + right_of(tangent_at(loop[out], 0.0));
+  if (nn.norm() < 1e-6) return !contains(loop, q);
+  return w.dot(nn) > 0.0;
+}
+
 // Parameter intervals of the piece whose points are no closer than `off` to the outline.
 std::vector<Interval> valid_intervals(const Primitive& c, const CadModel& model, double off) {
   auto valid = [&](double s) {
     const Vec2 q = point_at(c, s);
-    return model.closest_point(q).distance >= off - kDistanceTol && !contains(model.contour(), q);
+    const ClosestPoint cp = model.closest_point(q);
+    return cp.distance >= off - kDistanceTol && outside(model.contour(), cp, q);
   };
   // Boundary between a valid and an invalid parameter, kept on the valid side.
   auto boundary = [&](double good, double bad) {
@@ -142,8 +162,18 @@ void evaluate(const OffsetPiece& piece, double s_mm, Vec2* p, Vec2* u_n) {
   }
 }
 
+std::string describe(const UnreachedStretch& u, double tool_diameter_mm) {
+  const std::string at = u.dxf_line > 0 ? "DXF line " + std::to_string(u.dxf_line)
+                                        : "outline primitive " + std::to_string(u.primitive + 1);
+  return at + ": the tool (diameter " + fmt(tool_diameter_mm) + " mm) cannot reach " +
+         fmt(u.to_mm - u.from_mm) + " mm of the edge, from " + fmt(u.from_mm) + " to " + fmt(u.to_mm) +
+         " mm along the outline ((" + fmt(u.from.x()) + ", " + fmt(u.from.y()) + ") to (" + fmt(u.to.x()) +
+         ", " + fmt(u.to.y()) + ")), leaving up to " + fmt(u.depth_mm) +
+         " mm: a notch, bite or ledge narrower than the tool";
+}
+
 OffsetPath offset_path(const Loop& outer, double offset_mm, double min_feature_mm,
-                       double max_uncut_depth_mm) {
+                       double max_uncut_depth_mm, double warn_uncut_depth_mm) {
   require(!outer.empty(), "the outline is empty");
   require(std::isfinite(offset_mm) && offset_mm > 0.0,
           "the tool path offset must be > 0 mm (tool radius minus deflection), got " + fmt(offset_mm));
@@ -180,19 +210,51 @@ OffsetPath offset_path(const Loop& outer, double offset_mm, double min_feature_m
   Loop curve;
   for (const OffsetPiece& piece : path.pieces) curve.push_back(piece.curve);
   const double limit = max_uncut_depth_mm > 0.0 ? max_uncut_depth_mm : offset_mm;
+  std::unique_ptr<CadModel> curve_model;  // closest points on the tool path, built when needed
+  std::vector<double> along(n, 0.0);      // arc length of the outline before piece i
+  for (int i = 1; i < n; ++i) along[i] = along[i - 1] + length(outer[i - 1]);
   for (int i = 0; i < n; ++i) {
     const Primitive& p = outer[i];
-    const bool must_reach = p.kind == Primitive::Kind::Segment || p.sweep_rad > 0.0;
-    if (!must_reach || touched[i] || length(p) <= min_feature_mm) continue;
-    // Unreached: an error only when the tool passes more than `limit` clear of it.
+    if (touched[i] || length(p) <= min_feature_mm) continue;
+    if (!curve_model) curve_model = std::make_unique<CadModel>(curve);
+    // How far the tool passes clear of it: sampled every kSampleMm.
     const int m = std::max(2, static_cast<int>(std::ceil(length(p) / kSampleMm)));
     double depth = 0.0;
-    for (int k = 0; k <= m; ++k)
-      depth = std::max(depth, closest_point(curve, point_at(p, double(k) / m)).distance - offset_mm);
-    if (depth > limit)
+    int first = -1, last = -1;
+    for (int k = 0; k <= m; ++k) {
+      const double dk = curve_model->closest_point(point_at(p, double(k) / m)).distance - offset_mm;
+      depth = std::max(depth, dk);
+      if (dk > warn_uncut_depth_mm) {
+        if (first < 0) first = k;
+        last = k;
+      }
+    }
+    // Unreached straight or convex pieces: an error when the tool passes more than `limit` clear.
+    const bool must_reach = p.kind == Primitive::Kind::Segment || p.sweep_rad > 0.0;
+    if (must_reach && depth > limit)
       throw InputError("path planner: " + describe(p, i) + " cannot be reached by " + tool +
                        ": it lies up to " + fmt(depth) +
                        " mm beyond the tool's reach, in a notch or gap narrower than the tool");
+    if (first < 0) continue;
+    UnreachedStretch u;
+    u.primitive = i;
+    u.dxf_line = p.source_line;
+    u.from = point_at(p, double(first) / m);
+    u.to = point_at(p, double(last) / m);
+    u.from_mm = along[i] + length(p) * first / m;
+    u.to_mm = along[i] + length(p) * last / m;
+    u.depth_mm = depth;
+    // One entry per DXF entity: a polyline's pieces in a row, or a piece split by the sampling.
+    if (!path.unreached.empty()) {
+      UnreachedStretch& prev = path.unreached.back();
+      if (prev.dxf_line == u.dxf_line && u.dxf_line > 0 && u.from_mm - prev.to_mm < 1e-6) {
+        prev.to = u.to;
+        prev.to_mm = u.to_mm;
+        prev.depth_mm = std::max(prev.depth_mm, u.depth_mm);
+        continue;
+      }
+    }
+    path.unreached.push_back(u);
   }
   for (size_t k = 0; k < path.pieces.size(); ++k) {
     const OffsetPiece& a = path.pieces[k];
@@ -218,7 +280,8 @@ std::vector<PathSample> plan_path(const Loop& outer, const PlannerConfig& c) {
           "start_fraction must be in [0, 1), got " + fmt(c.start_fraction));
   require(std::isfinite(c.min_feature_mm) && c.min_feature_mm >= 0.0,
           "min_feature_mm must be >= 0, got " + fmt(c.min_feature_mm));
-  const OffsetPath path = offset_path(outer, c.offset_mm, c.min_feature_mm, c.max_uncut_depth_mm);
+  const OffsetPath path =
+      offset_path(outer, c.offset_mm, c.min_feature_mm, c.max_uncut_depth_mm, c.warn_uncut_depth_mm);
 
   std::vector<double> starts;  // arc length at the start of each piece
   double acc = 0.0;

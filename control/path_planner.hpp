@@ -21,8 +21,14 @@
 // Not errors: concave vertices and concave arcs tighter than the tool (a round tool always leaves
 // them), and short or shallow features in an inside corner, e.g. a 2 mm step whose 1.5 mm ledge the
 // tool passes over (common in real drawings; the tool leaves less than its radius there).
+// Warnings (OffsetPath::unreached): every outline piece longer than min_feature_mm that the path
+// never touches and that the tool passes more than warn_uncut_depth_mm clear of (a notch or bite
+// the tool bridges, a concave arc tighter than the tool, a ledge it passes over), as the stretch
+// of the outline where it stays that far clear. A sharp inside corner between two touched pieces
+// is not reported (every round tool leaves one).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "registration/geometry.hpp"
@@ -46,6 +52,7 @@ struct PlannerConfig {
   double start_fraction = 0.0;      // [0, 1) of the lap length of the tool path: where to start
   double min_feature_mm = 0.5;      // shorter segments / convex arcs may be left unreached
   double max_uncut_depth_mm = 0.0;  // unreached features may lie this far from the tool (0: offset)
+  double warn_uncut_depth_mm = 0.5; // untouched features this far from the tool are reported
 };
 
 /// One piece of the offset curve and how its normal is found.
@@ -58,17 +65,32 @@ struct OffsetPiece {
   bool vertex = false;              // an arc about the vertex at the end of `source`
 };
 
+/// A stretch of the outline the tool cannot reach (see the header comment).
+struct UnreachedStretch {
+  int primitive = -1;         // first outline piece of the stretch
+  int dxf_line = 0;           // line of its DXF entity (0: not from a file)
+  double from_mm = 0.0;       // arc length along the outline (loop order, from the start point of
+  double to_mm = 0.0;         //   piece 0) where the stretch begins and ends
+  Vec2 from = Vec2::Zero();   // its end points, part frame
+  Vec2 to = Vec2::Zero();
+  double depth_mm = 0.0;      // how far the tool stays clear of it at most (material left)
+};
+
 struct OffsetPath {
   std::vector<OffsetPiece> pieces;  // in order, end of each = start of the next (to 1e-9 mm)
   double length_mm = 0.0;
+  std::vector<UnreachedStretch> unreached;  // in outline order
 };
+
+/// One line for the user: where (DXF line, mm along the outline, coordinates) and how deep.
+std::string describe(const UnreachedStretch& u, double tool_diameter_mm);
 
 /// > 0 outside the loop, < 0 inside, |.| = exact distance to the outline. mm.
 double signed_distance(const Loop& outer, const Vec2& q);
 
 /// The closed tool-centre curve at `offset_mm` outside `outer` (see the header comment).
 OffsetPath offset_path(const Loop& outer, double offset_mm, double min_feature_mm = 0.5,
-                       double max_uncut_depth_mm = 0.0);
+                       double max_uncut_depth_mm = 0.0, double warn_uncut_depth_mm = 0.5);
 
 /// Point and unit normal u_n of a piece at arc length `s_mm` from its start.
 void evaluate(const OffsetPiece& piece, double s_mm, Vec2* p, Vec2* u_n);

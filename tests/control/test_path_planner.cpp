@@ -245,6 +245,54 @@ TEST(PathPlanner, NotchNarrowerThanTheToolIsRejected) {
   check_path(shallow, plan_path(shallow, config()), config());
 }
 
+// The user's case: a 60 mm tool on a part with a 40 mm wide notch with an R20 floor (10 mm walls).
+// The planner bridges the notch (the tool rests on both mouth corners) and reports the walls and
+// the floor as unreached, with their DXF lines, where along the outline, and how deep.
+TEST(PathPlanner, NotchTheToolBridgesIsReported) {
+  Loop loop;
+  loop.push_back(make_segment({0, 0}, {200, 0}));
+  loop.push_back(make_segment({200, 0}, {200, 100}));
+  loop.push_back(make_segment({200, 100}, {120, 100}));
+  loop.push_back(make_segment({120, 100}, {120, 90}));
+  loop.push_back(make_arc({100, 90}, 20, 0, -M_PI));  // concave floor, R20
+  loop.back().b = Vec2(80, 90);
+  loop.push_back(make_segment({80, 90}, {80, 100}));
+  loop.push_back(make_segment({80, 100}, {0, 100}));
+  loop.push_back(make_segment({0, 100}, {0, 0}));
+  loop = numbered(loop);  // DXF lines 10, 12, ..., 24: the walls 16 and 20, the floor 18
+  PlannerConfig c = config();
+  c.offset_mm = 30 - 0.15;
+  const OffsetPath path = offset_path(loop, c.offset_mm);
+  EXPECT_NO_THROW(plan_path(loop, c));
+  ASSERT_EQ(path.unreached.size(), 3u);
+  const UnreachedStretch& wall = path.unreached[0];
+  const UnreachedStretch& floor = path.unreached[1];
+  EXPECT_EQ(wall.dxf_line, 16);
+  EXPECT_EQ(floor.dxf_line, 18);
+  EXPECT_EQ(path.unreached[2].dxf_line, 20);
+  // The tool centre bridges at (100, 100 + h), h = sqrt(off^2 - 20^2); the wall point (120, y) is
+  // more than off + 0.5 from it below y = 100 + h - sqrt((off + 0.5)^2 - 400).
+  const double off = c.offset_mm, h = std::sqrt(off * off - 400);
+  const double y_from = 100 + h - std::sqrt((off + 0.5) * (off + 0.5) - 400);
+  EXPECT_NEAR(wall.from_mm, 380 + (100 - y_from), 0.1);
+  EXPECT_NEAR(wall.to_mm, 390, 1e-9);
+  EXPECT_NEAR(wall.from.x(), 120, 1e-12);
+  EXPECT_NEAR(floor.from_mm, 390, 1e-9);
+  EXPECT_NEAR(floor.to_mm, 390 + 20 * M_PI, 1e-9);
+  EXPECT_NEAR(floor.depth_mm, 100 + h - 70 - off, 1e-3);  // the floor's lowest point
+  const std::string text = describe(floor, 60);
+  EXPECT_NE(text.find("DXF line 18"), std::string::npos) << text;
+  EXPECT_NE(text.find("diameter 60 mm"), std::string::npos) << text;
+  // With the paper's 11 mm tool the notch is followed: nothing to report.
+  EXPECT_TRUE(offset_path(loop, kOffset).unreached.empty());
+  // Sharp inside corners are not reported; a bite tighter than the tool is (r 3: 2.1 mm left).
+  for (const Loop& l : {rectangle(), notched(20, 15)}) EXPECT_TRUE(offset_path(l, kOffset).unreached.empty());
+  const OffsetPath arcs = offset_path(with_arcs(), kOffset);
+  ASSERT_EQ(arcs.unreached.size(), 1u);
+  EXPECT_EQ(arcs.unreached[0].dxf_line, 12);
+  EXPECT_NEAR(arcs.unreached[0].depth_mm, std::sqrt(kOffset * kOffset - 9) + 3 - kOffset, 1e-3);
+}
+
 TEST(PathPlanner, SmallStepWithALedgeInTheCornerIsAccepted) {
   // As in a real drawing (d2g_fraesen_test): a tab standing 2 mm proud of the wall, its 1.5 mm
   // ledge in the inside corner cannot be touched by a 5.4 mm radius tool, which is fine.
