@@ -60,15 +60,17 @@ sram_library(sram_calib calib ${OpenCV_LIBS})
 sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
 
 # Device drivers and their simulated peers (contact/devices, control/devices, vision/devices).
-target_link_libraries(sram_contact PUBLIC Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
+# PRIVATE: only the driver sources need these headers, so the compile flags of everything that
+# uses sram_contact / sram_control / sram_vision stay as they were (and ccache stays warm).
+target_link_libraries(sram_contact PRIVATE Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/control/devices)
 protobuf_generate(TARGET sram_control LANGUAGE cpp
   PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices/egm.proto
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)  # -> generated/control/devices/egm.pb.*
 target_include_directories(sram_control PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(sram_control PUBLIC Threads::Threads protobuf::libprotobuf)
-target_link_libraries(sram_vision PUBLIC Threads::Threads PkgConfig::ARAVIS)
+target_link_libraries(sram_control PRIVATE Threads::Threads protobuf::libprotobuf)
+target_link_libraries(sram_vision PRIVATE Threads::Threads PkgConfig::ARAVIS)
 
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.
@@ -91,7 +93,7 @@ set(test_libs_control sram_control)
 set(test_libs_calib sram_calib)
 set(test_libs_vision sram_vision)
 set(test_libs_app sram_app)
-set(test_libs_devices sram_contact sram_control sram_vision)
+set(test_libs_devices sram_contact sram_control sram_vision PkgConfig::ARAVIS Threads::Threads)
 foreach(suite registration contact control calib vision app devices)
   file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
   if(test_srcs)

@@ -14,5 +14,6 @@ void add_locate_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
+void add_devices_command(CLI::App& app);
 
 }  // namespace sram::app

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   sram::app::add_calibrate_command(app);
   sram::app::add_evaluate_command(app);
   sram::app::add_compare_command(app);
+  sram::app::add_devices_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

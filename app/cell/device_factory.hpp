@@ -1,0 +1,45 @@
+// Builds the cell's devices from CELL.yaml and opens them, so that every problem (an address that
+// does not resolve, a port in use, a device that does not answer, a peer speaking another
+// protocol) is one InputError naming the cell file, line, device and key - before any motion.
+// driver: sim devices are the runtime's in-process twins, passed in as factories (SimTwins).
+#pragma once
+
+#include <functional>
+#include <memory>
+
+#include "app/cell/cell_config.hpp"
+#include "contact/devices/force_sensor.hpp"
+#include "contact/devices/netft_driver.hpp"
+#include "control/devices/egm_driver.hpp"
+#include "control/devices/robot.hpp"
+#include "vision/devices/camera_device.hpp"
+
+namespace sram::app {
+
+/// The in-process simulated devices (driver: sim), provided by whoever owns the simulated world.
+/// A missing robot / force-sensor factory makes driver: sim an error; a missing camera factory
+/// gives the renderer with an empty table (the probe only needs the image size).
+struct SimTwins {
+  std::function<std::unique_ptr<ForceSensor>(const CellConfig&)> force_sensor;
+  std::function<std::unique_ptr<Robot>(const CellConfig&)> robot;
+  std::function<std::unique_ptr<CameraDevice>(const CellConfig&)> camera;
+};
+
+struct CellDevices {
+  std::unique_ptr<ForceSensor> force_sensor;
+  std::unique_ptr<Robot> robot;
+  std::unique_ptr<CameraDevice> camera;
+};
+
+/// The driver configurations the cell file describes.
+NetFtConfig netft_config(const CellConfig& cell);
+EgmConfig egm_config(const CellConfig& cell);
+
+/// Each opens one device or throws InputError(cell.where(key, "device: what")).
+std::unique_ptr<ForceSensor> open_force_sensor(const CellConfig& cell, const SimTwins& twins = {});
+std::unique_ptr<Robot> open_robot(const CellConfig& cell, const SimTwins& twins = {});
+std::unique_ptr<CameraDevice> open_camera(const CellConfig& cell, const SimTwins& twins = {});
+/// All three; the first failure throws.
+CellDevices open_devices(const CellConfig& cell, const SimTwins& twins = {});
+
+}  // namespace sram::app
