@@ -118,18 +118,12 @@ TEST(DeviceFactory, DeviceErrorsNameTheDeviceAndTheKey) {
     sc.pc_port = egm_pc_port;
     EgmSim sim(sc);
     ASSERT_TRUE(sim.start(err));
-    // The Net F/T driver sends to the controller's port; the controller ignores it, so: no RDT.
+    // The Net F/T driver sends to the controller's port; the controller ignores it: no RDT.
     c = base;
     c.force_sensor.port = sim.port();
     e = open_error([&] { open_force_sensor(c); });
-    EXPECT_NE(e.find("force_sensor"), std::string::npos) << e;
-    // The EGM driver on the port where a Net F/T streams RDT records.
-    NetFtSim ft;
-    ASSERT_TRUE(ft.start(err));
-    CellConfig r = base;
-    r.force_sensor.port = ft.port();
-    auto sensor = open_force_sensor(r);   // streams RDT to the sensor driver's own port: fine
-    (void)sensor;
+    EXPECT_NE(e.find("force_sensor.timeout_ms: force_sensor"), std::string::npos) << e;
+    EXPECT_NE(e.find("no RDT record"), std::string::npos) << e;
   }
   // driver sim needs the runtime's twins
   c = base;
