@@ -45,6 +45,7 @@ for t in "${targets[@]}"; do
   work="$build/corpus/$t" art="$build/artifacts/$t" log="$build/logs/$t.log"
   mkdir -p "$work" "$art" "$(dirname "$log")"
   seeds=("$here/corpus/$t")
+  [ -d "$here/regressions/$t" ] && seeds+=("$here/regressions/$t")
   # Third-party drawings next to the checkout (some GPL, so not copied into the repository).
   [ "$t" = dxf ] && [ -d "$root/../shared/data/dxf" ] && seeds+=("$root/../shared/data/dxf")
   start=$(date +%s%N)
