@@ -55,11 +55,16 @@ void set_key(YAML::Node root, const std::string& key, const YAML::Node& value) {
 }
 
 // Collects every leaf key of a map as dotted paths, with the line it stands on.
-void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::string, int>& out) {
+void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::string, int>& out,
+               const std::string& file) {
   for (auto it = node.begin(); it != node.end(); ++it) {
+    // A complex key ("? [a, b]: ...") or a null key is not a scenario key (and not a string).
+    if (!it->first.IsScalar())
+      throw InputError(located(file, it->first.Mark().line + 1, "a key must be a plain name" +
+                                                                    (prefix.empty() ? "" : " (under '" + prefix + "')")));
     const std::string key = prefix.empty() ? it->first.as<std::string>() : prefix + "." + it->first.as<std::string>();
     if (it->second.IsMap()) {
-      leaf_keys(it->second, key, out);
+      leaf_keys(it->second, key, out, file);
     } else {
       out[key] = it->first.Mark().line + 1;
     }
@@ -254,7 +259,7 @@ Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw InputError(located(yaml_path, 1, "a scenario must be a YAML map of keys"));
   std::map<std::string, int> file_keys;
-  leaf_keys(root, "", file_keys);
+  leaf_keys(root, "", file_keys, yaml_path);
 
   std::map<std::string, int> set_keys;
   for (const std::string& o : overrides) {

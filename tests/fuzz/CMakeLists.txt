@@ -20,9 +20,27 @@ add_library(sram_fuzz_io STATIC
 target_include_directories(sram_fuzz_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sram_fuzz_io PUBLIC Eigen3::Eigen sram_pcl yaml-cpp ${OpenCV_LIBS})
 
-# Devices and server: add e.g. set(fuzz_libs_rdt sram_cell) when fuzz_rdt.cpp needs a library
-# defined after registration/vision in the top-level CMakeLists.txt (move the SRAM_FUZZ return()
-# below it).
+# The device codecs (Net F/T RDT and netftapi2.xml, ABB EGM with its generated protobuf code).
+add_library(sram_fuzz_devices STATIC
+  ${PROJECT_SOURCE_DIR}/contact/devices/netft_rdt.cpp
+  ${PROJECT_SOURCE_DIR}/contact/devices/netft_xml.cpp
+  ${PROJECT_SOURCE_DIR}/control/devices/egm_codec.cpp)
+set(egm_gen ${CMAKE_CURRENT_BINARY_DIR}/generated/control/devices)
+file(MAKE_DIRECTORY ${egm_gen})
+add_custom_command(OUTPUT ${egm_gen}/egm.pb.cc ${egm_gen}/egm.pb.h
+  COMMAND protobuf::protoc --cpp_out=${egm_gen} -I ${PROJECT_SOURCE_DIR}/control/devices
+          ${PROJECT_SOURCE_DIR}/control/devices/egm.proto
+  DEPENDS ${PROJECT_SOURCE_DIR}/control/devices/egm.proto)
+target_sources(sram_fuzz_devices PRIVATE ${egm_gen}/egm.pb.cc)
+target_include_directories(sram_fuzz_devices PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(sram_fuzz_devices PUBLIC Eigen3::Eigen protobuf::libprotobuf PkgConfig::LIBXML2)
+foreach(name rdt egm netft_xml)
+  set(fuzz_libs_${name} sram_fuzz_devices)
+endforeach()
+
+# A new target: tests/fuzz/fuzz_<name>.cpp (+ corpus/<name>/ seeds); if it needs other code than
+# sram_fuzz_io, set(fuzz_libs_<name> ...) here with a small library of just that code (the HTTP
+# request handling of app/web has no in-memory entry point yet).
 add_custom_target(fuzz_all)
 file(GLOB fuzz_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 foreach(src ${fuzz_srcs})
