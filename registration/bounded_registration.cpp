@@ -50,8 +50,12 @@ void BoundedRegistration::fold() {
   const Vec4 rho_k = window_->rho();
   const std::vector<Observation> chunk(obs.begin(), obs.begin() + n);
   const std::vector<Feature> chunk_features(features.begin(), features.begin() + n);
-  const NormalEquations ne = evaluate_cost(chunk, chunk_features, rho_k, rho_k, Mat4::Zero(), S_inv_,
-                                           config_.tool, config_.contact_model, true);
+  const NormalEquations ne =
+      config_.robust.kind == RobustKind::None
+          ? evaluate_cost(chunk, chunk_features, rho_k, rho_k, Mat4::Zero(), S_inv_, config_.tool,
+                          config_.contact_model, true)
+          : evaluate_robust_cost(chunk, chunk_features, rho_k, rho_k, Mat4::Zero(), S_inv_, config_.tool,
+                                 config_.contact_model, config_.robust, true);
 
   // Second-order term of the chunk: its full Hessian unless that breaks positive definiteness.
   Mat4 H_k = symmetric(ne.hessian);
@@ -83,6 +87,10 @@ SolveReport BoundedRegistration::solve(int max_iterations, double tolerance) {
 }
 
 NormalEquations BoundedRegistration::window_equations() const {
+  if (config_.robust.kind != RobustKind::None)
+    return evaluate_robust_cost(window_->observations(), window_->correspondences(), window_->rho(),
+                                window_->rho(), Mat4::Zero(), S_inv_, config_.tool, config_.contact_model,
+                                config_.robust, true);
   return evaluate_cost(window_->observations(), window_->correspondences(), window_->rho(), window_->rho(),
                        Mat4::Zero(), S_inv_, config_.tool, config_.contact_model, true);
 }

@@ -52,6 +52,8 @@ Registration::Registration(std::shared_ptr<const CadModel> model, RegistrationCo
   if (!positive_definite(config_.S)) throw InputError(located(kWhere, 0, "S is not positive definite"));
   if (!(config_.stiffness_rel_sigma >= 0.0) || !std::isfinite(config_.stiffness_rel_sigma))
     throw InputError(located(kWhere, 0, "stiffness_rel_sigma must be >= 0"));
+  if (!(config_.robust.k > 0.0) || !std::isfinite(config_.robust.k))
+    throw InputError(located(kWhere, 0, "robust loss k must be positive (sigmas)"));
   if (!(config_.max_step_mm > 0.0) || !(config_.max_step_rad > 0.0))
     throw InputError(located(kWhere, 0, "step limits must be positive"));
   P0_inv_ = config_.P0.inverse();
@@ -125,14 +127,19 @@ void Registration::match(const StateFrame& x, std::vector<Match>* matches) const
   }
 }
 
-NormalEquations Registration::equations(const StateFrame& x, const std::vector<Match>& matches) const {
+NormalEquations Registration::equations(const StateFrame& x, const std::vector<Match>& matches,
+                                        bool exact_hessian) const {
   NormalEquations ne;
   add_prior(x.rho, config_.rho0, P0_inv_, &ne);
   WeightedResidual r;
+  const bool robust = config_.robust.kind != RobustKind::None;
   for (size_t i = 0; i < observations_.size(); ++i) {
     weighted_residual(observations_[i], x, config_.tool, config_.contact_model, matches[i].feature,
                       S_inv_, &r);
-    add_residual(r, S_inv_, observations_[i].force_N, &ne);
+    if (robust)
+      add_robust_residual(r, S_inv_, observations_[i].force_N, config_.robust, exact_hessian, &ne);
+    else
+      add_residual(r, S_inv_, observations_[i].force_N, &ne);
   }
   return ne;
 }
@@ -143,7 +150,8 @@ double Registration::cost_at(const StateFrame& x, const std::vector<Match>& matc
   for (size_t i = 0; i < observations_.size(); ++i) {
     const Vec2 e = residual_error(observations_[i], x, config_.tool, config_.contact_model,
                                   matches[i].feature);
-    L += 0.5 * e.dot(S_inv_ * e);
+    L += config_.robust.kind == RobustKind::None ? 0.5 * e.dot(S_inv_ * e)
+                                                 : robust_cost(0.5 * e.dot(S_inv_ * e), config_.robust);
   }
   return L;
 }
@@ -233,7 +241,7 @@ Covariance Registration::covariance_parts() const {
   const StateFrame x(rho_);
   std::vector<Match> matches = matches_;
   match(x, &matches);
-  const NormalEquations ne = equations(x, matches);
+  const NormalEquations ne = equations(x, matches, true);
   return covariance_eq17(ne.hessian, ne.information, ne.gradient_by_compliance);
 }
 

@@ -17,6 +17,7 @@
 #include "registration/cad_model.hpp"
 #include "registration/cost.hpp"
 #include "registration/observation.hpp"
+#include "registration/robust_loss.hpp"
 
 namespace sram {
 
@@ -32,6 +33,8 @@ struct RegistrationConfig {
   double max_step_mm = 2.0;                 // step limit on dx, dy, dr
   double max_step_rad = 2.0 * M_PI / 180.0; // step limit on theta
   int max_halvings = 8;                     // line search: halvings before the step is refused
+  /// Robust loss of the observation terms (robust_loss.hpp); none = the paper's quadratic cost.
+  RobustLoss robust;
 };
 
 struct UpdateReport {
@@ -89,7 +92,8 @@ class Registration {
   void full_match(const Vec2& q, Match* mt) const;
   // Matches every observation at rho, using `matches` as hints and overwriting them.
   void match(const StateFrame& x, std::vector<Match>* matches) const;
-  NormalEquations equations(const StateFrame& x, const std::vector<Match>& matches) const;
+  // exact_hessian: with the robust loss's rho'' term (covariance); else IRLS (Newton step).
+  NormalEquations equations(const StateFrame& x, const std::vector<Match>& matches, bool exact_hessian = false) const;
   double cost_at(const StateFrame& x, const std::vector<Match>& matches) const;
   // Covariance pieces at rho_: P (Eq. 17) and H^-1 B.
   Covariance covariance_parts() const;

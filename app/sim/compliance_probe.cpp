@@ -40,7 +40,8 @@ ComplianceProbeResult run_compliance_probe(const SimulationSetup& setup, unsigne
   const int hold = static_cast<int>(std::lround(s.probe_hold_s / dt));
   std::vector<double> pos[2], force[2];
   double t = 0.0, f_lp = 0.0;
-  const double alpha = dt / (0.02 + dt);  // 20 ms low-pass, only to detect the touch
+  // 50 ms low-pass, only to detect the touch: it leaves 0.19 N of the 5 N spindle noise.
+  const double alpha = dt / (0.05 + dt);
   auto step = [&](double f_d, int level, bool record) {
     const Vec2 tool = p + adm.a_mm * u;
     const double f = contact_force_N(interference_mm(*setup.truth, tool, setup.tool_radius_true_mm),
@@ -58,8 +59,14 @@ ComplianceProbeResult run_compliance_probe(const SimulationSetup& setup, unsigne
   };
   const double f_a = s.probe_forces_N[0], f_b = s.probe_forces_N[1];
   const int max_approach = static_cast<int>(10.0 / dt);
-  int k = 0;
-  for (; k < max_approach && f_lp < 0.5 * f_a; ++k) step(f_a, 0, false);
+  // In contact once the filtered force has stayed above half the first level for 100 ms (the
+  // filter's own start-up on the noise must not count as a touch).
+  const int touch_steps = static_cast<int>(std::lround(0.1 / dt));
+  int k = 0, above = 0;
+  for (; k < max_approach && above < touch_steps; ++k) {
+    step(f_a, 0, false);
+    above = f_lp >= 0.5 * f_a ? above + 1 : 0;
+  }
   if (k >= max_approach)
     throw InputError(located(s.path, 0, "probe: no contact within 10 s along the first path normal"));
   for (int level = 0; level < 2; ++level) {
@@ -68,6 +75,15 @@ ComplianceProbeResult run_compliance_probe(const SimulationSetup& setup, unsigne
     for (int i = 0; i < hold; ++i) step(f_d, level, true);
   }
   ComplianceProbeResult r;
+  for (int level = 0; level < 2; ++level) {
+    const double target = level == 0 ? f_a : f_b;
+    double mean = 0.0;
+    for (double f : force[level]) mean += f;
+    mean /= force[level].size();
+    if (std::abs(mean - target) > 0.1 * target)
+      throw InputError(located(s.path, 0, "probe: force level " + std::to_string(target) + " N not held (mean " +
+                                              std::to_string(mean) + " N): contact lost or not settled"));
+  }
   r.fit = fit_compliance_two_levels(pos[0], force[0], pos[1], force[1]);
   r.duration_s = t;
   r.stiffness_true_N_per_m = s.tool_stiffness_N_per_m;
