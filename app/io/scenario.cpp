@@ -218,7 +218,8 @@ std::string scenario_yaml(const Scenario& s) {
     << YAML::Value << s.contact_model << YAML::Key << "window_observations" << YAML::Value << s.window_observations
     << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
     << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
-    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::EndMap;
+    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::Key << "robust_loss" << YAML::Value
+    << s.robust_loss << YAML::Key << "robust_k" << YAML::Value << s.robust_k << YAML::EndMap;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
   if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
   e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
@@ -320,6 +321,8 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   s.compliance_rel_sigma = r.number("sram.compliance_rel_sigma", s.compliance_rel_sigma, -1, 10);
   s.filter_cutoff_hz = r.number("sram.filter_cutoff_hz", s.filter_cutoff_hz, 0, 1e4, true);
   s.contact_threshold_N = r.number("sram.contact_threshold_N", s.contact_threshold_N, 0, 1e4, true);
+  s.robust_loss = r.text("sram.robust_loss", s.robust_loss, {"none", "huber", "cauchy", "geman_mcclure"});
+  s.robust_k = r.number("sram.robust_k", s.robust_k, 0, 100, true);
 
   if (r.has("camera.file")) {
     const std::string cam = r.text("camera.file", "");
@@ -394,6 +397,8 @@ RegistrationConfig registration_config(const Scenario& s) {
   c.S = Vec2(s.S_sigma_mm[0] * s.S_sigma_mm[0], s.S_sigma_mm[1] * s.S_sigma_mm[1]).asDiagonal();
   // The assumed stiffness is k (1 + e), so the true compliance is (1 + e) times the assumed one:
   // |e| is the relative 1-sigma consider uncertainty of the compliance unless given explicitly.
+  c.robust.kind = robust_kind_from_string(s.robust_loss, s.path);
+  c.robust.k = s.robust_k;
   c.stiffness_rel_sigma = s.compliance_rel_sigma >= 0 ? s.compliance_rel_sigma : std::abs(s.tool_stiffness_error);
   return c;
 }

@@ -58,6 +58,8 @@ struct Scenario {
   // Bounded cost: beyond window + fold observations the oldest `fold` are folded into a prior.
   int window_observations = 500;
   int fold_observations = 250;
+  std::string robust_loss = "none";               // none | huber | cauchy | geman_mcclure (robust_loss.hpp)
+  double robust_k = 1.345;                        // sigmas of S_i
 
   std::string camera_yaml;                        // vision: camera file (resolved), "" = default camera
   // Uncertainty of the camera-to-robot registration (hand-eye calibration), added to the located
