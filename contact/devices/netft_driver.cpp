@@ -147,7 +147,12 @@ void NetFtDriver::receive_loop() {
   }
 }
 
-bool NetFtDriver::read(ForceSample& out) { return slot_.read(out); }
+bool NetFtDriver::read(ForceSample& out) {
+  bool fresh = false;
+  const ForceSample& s = slot_.read(&fresh);
+  if (fresh) out = s;
+  return fresh;
+}
 
 void NetFtDriver::tare() {
   auto bias = rdt::encode_request({static_cast<uint16_t>(rdt::Command::kSetSoftwareBias), 0});
