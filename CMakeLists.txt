@@ -79,11 +79,6 @@ find_package(Threads REQUIRED)
 sram_library(sram_control control sram_registration sram_contact Threads::Threads)
 sram_library(sram_calib calib ${OpenCV_LIBS})
 sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
-if(SRAM_FUZZ)
-  add_subdirectory(tests/fuzz)
-  return()
-endif()
-
 # Device drivers and their simulated peers (contact/devices, control/devices, vision/devices).
 # PRIVATE: only the driver sources need these headers, so the compile flags of everything that
 # uses sram_contact / sram_control / sram_vision stay as they were (and ccache stays warm).
@@ -96,6 +91,12 @@ protobuf_generate(TARGET sram_control LANGUAGE cpp
 target_include_directories(sram_control PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(sram_control PRIVATE Threads::Threads protobuf::libprotobuf)
 target_link_libraries(sram_vision PRIVATE Threads::Threads PkgConfig::ARAVIS)
+
+if(SRAM_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "contact/devices/force_sensor.hpp"
-#include "contact/devices/latest_value.hpp"
+#include "control/runtime/latest_value.hpp"
 #include "contact/devices/netft_rdt.hpp"
 #include "contact/devices/udp_socket.hpp"
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <thread>
 
-#include "contact/devices/latest_value.hpp"
+#include "control/runtime/latest_value.hpp"
 #include "contact/devices/sequence.hpp"
 #include "contact/devices/udp_socket.hpp"
 #include "control/devices/egm_codec.hpp"
