@@ -80,13 +80,10 @@ add_library(sram_app STATIC ${app_srcs})
 target_include_directories(sram_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sram_app PUBLIC sram_registration sram_contact sram_control sram_vision sram_calib
   yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT ${OpenCV_LIBS} sram_pcl)
-# The operator web app (app/web/ and `sram serve`) in a library of its own, so that only it sees
-# cpp-httplib (Debian's shared build and its compile definitions), SQLite and libsodium. It reads
-# its assets from app/web at run time (README, section "Operator web app").
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The operator web app (app/web/ and `sram serve`) in a library of its own, with SQLite and
+# libsodium. It reads its assets from app/web at run time (README, section "Operator web app").
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_package(SQLite3 REQUIRED)
-find_package(Threads REQUIRED)
 file(GLOB web_srcs CONFIGURE_DEPENDS app/web/*.cpp)
 add_library(sram_web STATIC ${web_srcs} app/cli/cmd_serve.cpp)
 target_link_libraries(sram_web PUBLIC sram_app Threads::Threads PRIVATE PkgConfig::HTTPLIB PkgConfig::SODIUM SQLite::SQLite3)

@@ -43,6 +43,7 @@ void add_serve_command(CLI::App& app) {
     std::string cell, bind = "127.0.0.1:8080", users, db, assets, work = "runs/web", scenario, parts, cert, key;
     std::string add_user, role;
     double speed = 1.0;
+    bool no_record = false;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("serve", "Operator web app (job, camera, run, alarms, history, calibration)");
@@ -55,6 +56,7 @@ void add_serve_command(CLI::App& app) {
   cmd->add_option("--scenario", a->scenario, "Scenario the recipes override (default data/scenarios/paper.yaml)");
   cmd->add_option("--parts", a->parts, "Folder of DXF parts offered in the Job view (default data/parts)");
   cmd->add_option("--speed", a->speed, "Simulated cell: job time per wall time")->check(CLI::Range(0.1, 100.0));
+  cmd->add_flag("--no-record", a->no_record, "Simulated cell: do not record datasets of finished jobs");
   cmd->add_option("--cert", a->cert, "TLS certificate (PEM); with --key serves HTTPS");
   cmd->add_option("--key", a->key, "TLS private key (PEM)");
   cmd->add_option("--add-user", a->add_user, "Add a user to --users (password from stdin) and exit");
@@ -116,6 +118,7 @@ void add_serve_command(CLI::App& app) {
     sc.base_scenario = a->scenario.empty() ? source + "/data/scenarios/paper.yaml" : a->scenario;
     sc.runs_dir = a->work;
     sc.speed = a->speed;
+    sc.record = !a->no_record;
     // Signals go to the waiting main thread only (blocked before any thread starts).
     sigset_t sigs;
     sigemptyset(&sigs);

@@ -91,22 +91,16 @@ struct PlaySample {
   double force_N;
 };
 
-std::vector<std::string> allowed_in(const std::string& s, bool seed_ready) {
-  if (s == "Stopped") return seed_ready ? std::vector<std::string>{"reset", "abort"} : std::vector<std::string>{"abort"};
-  if (s == "Idle") return {"start", "stop", "abort"};
-  if (s == "Execute") return {"hold", "stop", "abort"};
-  if (s == "Held") return {"unhold", "stop", "abort"};
-  if (s == "Complete") return seed_ready ? std::vector<std::string>{"reset", "stop", "abort"}
-                                         : std::vector<std::string>{"stop", "abort"};
-  if (s == "Aborted") return {"clear"};
-  if (s == "Aborting") return {};
-  if (s == "Stopping" || s == "Clearing") return {"abort"};
-  return {"stop", "abort"};  // Resetting, Starting, Holding, Unholding, Completing
+// Browser command ids are text; the state machine's are numbers (0 = none, never deduplicated).
+uint64_t command_number(const std::string& id) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a
+  for (unsigned char c : id) h = (h ^ c) * 1099511628211ull;
+  return h == 0 ? 1 : h;
 }
 
 }  // namespace
 
-SimCell::SimCell(SimCellConfig config) : config_(std::move(config)) {
+SimCell::SimCell(SimCellConfig config) : config_(std::move(config)), epoch_(Clock::now()) {
   scenario_ = app::load_scenario(config_.base_scenario);
   camera_thread_ = std::thread([this] { camera_loop(); });
 }
@@ -190,8 +184,9 @@ json SimCell::load_job(const JobSpec& job) {
     throw FieldErrors(field == "recipe" ? "part" : field, msg);
   }
   std::lock_guard<std::mutex> lock(m_);
-  if (state_ != "Stopped" && state_ != "Idle" && state_ != "Complete")
-    throw FieldErrors("job", "a job can be loaded in Stopped, Idle or Complete, not in " + state_);
+  const PackmlState st = sm_.state();
+  if (st != PackmlState::Stopped && st != PackmlState::Idle && st != PackmlState::Complete)
+    throw FieldErrors("job", std::string("a job can be loaded in Stopped, Idle or Complete, not in ") + state_name(st));
   if (job_thread_.joinable()) job_thread_.join();  // the previous job has ended (Complete/Stopped)
   scenario_ = s;
   part_ = part;
@@ -219,7 +214,11 @@ json SimCell::load_job(const JobSpec& job) {
   j["nominal_pose"] = s.nominal_pose;
   job_json_ = j;
   summary_ = nullptr;
-  transition("Stopped", "job loaded: " + j["part_file"].get<std::string>());
+  if (st != PackmlState::Stopped) {  // a new job waits in Stopped for its seed
+    apply(PackmlCommand::Stop, 0, "new job loaded");
+    finish_state("new job loaded");
+  }
+  emit_state(nullptr);
   emit({{"type", "job"}, {"job", job_json_}});
   return j;
 }
@@ -280,8 +279,9 @@ json SimCell::accept_seed(int candidate) {
   if (!job_loaded_) throw FieldErrors("job", "load a job first");
   if (located_.is_null() || (located_["status"] != "found" && located_["status"] != "ambiguous"))
     throw FieldErrors("seed", "no located pose to accept");
-  if (state_ != "Stopped" && state_ != "Idle" && state_ != "Complete")
-    throw FieldErrors("seed", "the seed can be accepted in Stopped, Idle or Complete, not in " + state_);
+  const PackmlState st = sm_.state();
+  if (st != PackmlState::Stopped && st != PackmlState::Idle && st != PackmlState::Complete)
+    throw FieldErrors("seed", std::string("the seed can be accepted in Stopped, Idle or Complete, not in ") + state_name(st));
   const json& cands = located_["candidates"];
   if (located_["status"] == "ambiguous" && (candidate < 0 || candidate >= static_cast<int>(cands.size())))
     throw FieldErrors("seed", "the result is ambiguous: pick one of the " + std::to_string(cands.size()) + " candidates");
@@ -299,8 +299,10 @@ json SimCell::accept_seed(int candidate) {
   seed_json_ = {{"pose", {pose[0], pose[1], pose[2]}},
                 {"rho0", app::rho_to_deg(seed.rho0)},
                 {"candidate", candidate}};
-  transition("Resetting", "seed accepted");
-  transition("Idle", "seed accepted");
+  if (st != PackmlState::Idle) {  // Stopped or Complete: reset with the new seed -> Idle
+    apply(PackmlCommand::Reset, 0, "seed accepted");
+    finish_state("seed accepted");
+  }
   return seed_json_;
 }
 
@@ -311,69 +313,95 @@ void SimCell::set_camera_scene(const std::string& scene) {
   scene_ = scene;
 }
 
-void SimCell::transition(const std::string& to, const std::string& cause) {
-  const std::string from = state_;
-  state_ = to;
-  emit({{"type", "state"}, {"from", from}, {"state", to}, {"cause", cause},
-        {"allowed", allowed_locked()}, {"time_ns", wall_ns()}});
+double SimCell::now_s() const { return std::chrono::duration<double>(Clock::now() - epoch_).count(); }
+
+void SimCell::emit_state(const Transition* t) {
+  json e = {{"type", "state"}, {"state", state_name(sm_.state())}, {"allowed", allowed_locked()}, {"time_ns", wall_ns()}};
+  if (t) {
+    e["from"] = state_name(t->from);
+    e["cause"] = t->cause.data();
+    e["command_id"] = std::to_string(t->command_id);
+  }
+  emit(e);
 }
 
-std::vector<std::string> SimCell::allowed_locked() const { return allowed_in(state_, seed_ready_); }
+CommandResult SimCell::apply(PackmlCommand c, uint64_t id, const char* detail) {
+  const CommandResult r = sm_.command(c, id, now_s(), detail);
+  if (r.accepted && !r.duplicate) emit_state(&r.transition);
+  return r;
+}
+
+bool SimCell::finish_state(const char* detail) {
+  Transition t;
+  if (!sm_.complete(now_s(), detail, &t)) return false;
+  emit_state(&t);
+  return true;
+}
+
+std::vector<std::string> SimCell::allowed_locked() const {
+  std::vector<std::string> out;
+  for (int i = 0; i < kPackmlCommandCount; ++i) {
+    const auto c = static_cast<PackmlCommand>(i);
+    // Reset leads to Idle, which needs an accepted seed (Camera view).
+    if (is_allowed(sm_.state(), c) && !(c == PackmlCommand::Reset && !seed_ready_)) out.push_back(command_name(c));
+  }
+  return out;
+}
 
 CommandOutcome SimCell::command(const std::string& name, const std::string& id) {
   std::lock_guard<std::mutex> lock(m_);
-  for (const auto& [seen, outcome] : seen_ids_)
-    if (seen == id) {
-      CommandOutcome again = outcome;
-      again.duplicate = true;
-      again.state = state_;
-      return again;
-    }
   CommandOutcome out;
-  const auto allowed = allowed_locked();
-  if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
-    out.message = "'" + name + "' is not allowed in " + state_;
-  } else {
-    out.accepted = true;
-    if (name == "reset") {
-      transition("Resetting", "reset");
-      transition("Idle", "reset");
-    } else if (name == "start") {
-      if (job_thread_.joinable()) job_thread_.join();
-      request_ = static_cast<int>(Request::None);
-      transition("Starting", "start");
-      const uint64_t n = ++job_number_;
-      seed_ready_ = false;  // a seed is used by one job
-      job_thread_ = std::thread([this, n] { job_loop(n); });
-    } else if (name == "hold") {
-      request_ = static_cast<int>(Request::Hold);
-      transition("Holding", "hold");
-    } else if (name == "unhold") {
-      request_ = static_cast<int>(Request::Unhold);
-      transition("Unholding", "unhold");
-    } else if (name == "stop") {
-      transition("Stopping", "stop");
-      if (job_thread_.joinable()) request_ = static_cast<int>(Request::Stop);
-      else transition("Stopped", "stop");
-    } else if (name == "abort") {
-      transition("Aborting", "abort");
-      if (job_thread_.joinable()) request_ = static_cast<int>(Request::Abort);
-      else transition("Aborted", "abort");
-    } else if (name == "clear") {
-      transition("Clearing", "clear");
-      transition("Stopped", "clear");
+  PackmlCommand c;
+  if (!parse_command(name.c_str(), &c)) {
+    out.message = "unknown command '" + name + "' (reset, start, hold, unhold, stop, abort, clear)";
+    out.state = state_name(sm_.state());
+    return out;
+  }
+  if (c == PackmlCommand::Reset && !seed_ready_ && is_allowed(sm_.state(), c)) {
+    out.message = "reset leads to Idle, which needs a located and accepted seed (Camera view)";
+    out.state = state_name(sm_.state());
+    return out;
+  }
+  const CommandResult r = apply(c, command_number(id), nullptr);
+  out.accepted = r.accepted;
+  out.duplicate = r.duplicate;
+  out.message = r.reason.data();
+  if (r.accepted && !r.duplicate) {
+    const bool running = job_thread_.joinable() && !job_ended_;
+    switch (c) {
+      case PackmlCommand::Reset:
+        finish_state("reset");
+        break;
+      case PackmlCommand::Start:
+        if (job_thread_.joinable()) job_thread_.join();
+        request_ = static_cast<int>(Request::None);
+        job_ended_ = false;
+        seed_ready_ = false;  // a seed is used by one job
+        job_thread_ = std::thread([this, n = ++job_number_] { job_loop(n); });
+        break;
+      case PackmlCommand::Hold: request_ = static_cast<int>(Request::Hold); break;
+      case PackmlCommand::Unhold: request_ = static_cast<int>(Request::Unhold); break;
+      case PackmlCommand::Stop:
+        if (running) request_ = static_cast<int>(Request::Stop);
+        else finish_state("robot at rest");
+        break;
+      case PackmlCommand::Abort:
+        if (running) request_ = static_cast<int>(Request::Abort);
+        else finish_state("robot at rest");
+        break;
+      case PackmlCommand::Clear:
+        finish_state("faults cleared");
+        break;
     }
   }
-  out.state = state_;
-  seen_ids_.emplace_back(id, out);
-  if (seen_ids_.size() > 256) seen_ids_.pop_front();
+  out.state = state_name(sm_.state());
   return out;
 }
 
 json SimCell::status() const {
   std::lock_guard<std::mutex> lock(m_);
   json j;
-  j["state"] = state_;
+  j["state"] = state_name(sm_.state());
   j["allowed"] = allowed_locked();
   j["job"] = job_loaded_ ? job_json_ : json(nullptr);
   j["locate"] = located_;
@@ -419,7 +447,7 @@ bool SimCell::acknowledge(int alarm_id, const std::string& user) {
       a["acknowledged_by"] = user;
       a["acknowledged_ns"] = wall_ns();
       // A fault whose condition has passed (the job left Execute) stops being active when acknowledged.
-      if (state_ != "Execute") a["active"] = false;
+      if (sm_.state() != PackmlState::Execute) a["active"] = false;
       emit({{"type", "alarm"}, {"alarm", a}});
       return true;
     }
@@ -428,8 +456,8 @@ bool SimCell::acknowledge(int alarm_id, const std::string& user) {
 
 json SimCell::tare_force_sensor() {
   std::lock_guard<std::mutex> lock(m_);
-  if (state_ == "Execute" || state_ == "Starting")
-    throw FieldErrors("tare", "not while a job runs (" + state_ + ")");
+  if (job_thread_.joinable() && !job_ended_)
+    throw FieldErrors("tare", std::string("not while a job runs (") + state_name(sm_.state()) + ")");
   // The simulated sensor has no offset: the bias removed is zero, as a real tare of an unloaded sensor.
   for (double& t : tare_N_) t = 0;
   return {{"bias_N", {tare_N_[0], tare_N_[1], tare_N_[2]}}, {"device", "simulated force sensor"}};
@@ -444,16 +472,14 @@ void SimCell::inject_fault(const std::string& code) {
   std::lock_guard<std::mutex> lock(m_);
   if (code == "force_over_limit") {
     raise_alarm(code, 1, "normal force above safety.force_max_N (injected)");
-    if (state_ == "Execute" || state_ == "Held" || state_ == "Holding") {
-      transition("Aborting", "fault force_over_limit: retract");
-      request_ = static_cast<int>(Request::Abort);
+    if (apply(PackmlCommand::Abort, 0, "fault force_over_limit: retract").accepted) {
+      if (job_thread_.joinable() && !job_ended_) request_ = static_cast<int>(Request::Abort);
+      else finish_state("retracted");
     }
   } else if (code == "contact_lost") {
     raise_alarm(code, 2, "contact lost for longer than safety.contact_loss_ms (injected)");
-    if (state_ == "Execute") {
-      transition("Holding", "fault contact_lost");
+    if (sm_.state() == PackmlState::Execute && apply(PackmlCommand::Hold, 0, "fault contact_lost").accepted)
       request_ = static_cast<int>(Request::Hold);
-    }
   } else {
     throw FieldErrors("code", "unknown fault '" + code + "' (force_over_limit, contact_lost)");
   }
@@ -559,21 +585,23 @@ void SimCell::job_loop(uint64_t job_number) {
   } catch (const std::exception& e) {
     std::lock_guard<std::mutex> lock(m_);
     raise_alarm("job_failed", 1, e.what());
-    transition("Aborting", std::string("job could not start: ") + e.what());
-    transition("Aborted", "job could not start");
+    apply(PackmlCommand::Abort, 0, "job could not start");
+    finish_state("job could not start");
+    job_ended_ = true;
     return;
   }
   {
     std::lock_guard<std::mutex> lock(m_);
-    if (state_ == "Starting") transition("Execute", "started");
+    if (sm_.state() == PackmlState::Starting) finish_state("path planned, robot at the lead-in");
   }
 
   // Execute: the paced loop. It reads only its own data and the request flag; it publishes one
   // snapshot per cycle and never waits for anything but its clock.
   const auto& trace = report.sram.trace;
   const double t_end = samples.empty() ? 0.0 : samples.back().t_s;
-  std::vector<double> cycle_us;
+  std::vector<double> cycle_us, late_us;
   cycle_us.reserve(samples.size() + 1);
+  late_us.reserve(samples.size() + 1);
   const auto period = std::chrono::duration<double>(1.0 / config_.loop_rate_hz);
   Clock::time_point t0 = Clock::now();
   Clock::time_point held_since{};
@@ -589,13 +617,13 @@ void SimCell::job_loop(uint64_t job_number) {
       held = true;
       held_since = Clock::now();
       std::lock_guard<std::mutex> lock(m_);
-      if (state_ == "Holding") transition("Held", "held at t = " + std::to_string(samples[i].t_s) + " s");
+      if (sm_.state() == PackmlState::Holding) finish_state("robot at rest on the path");
     }
     if (req == static_cast<int>(Request::Unhold) && held) {
       held = false;
       t0 += Clock::now() - held_since;  // resume from where the job stopped: no jump
       std::lock_guard<std::mutex> lock(m_);
-      if (state_ == "Unholding") transition("Execute", "unheld");
+      if (sm_.state() == PackmlState::Unholding) finish_state("resumed where the robot stopped");
     }
     if (held) {
       std::this_thread::sleep_for(period);
@@ -604,6 +632,7 @@ void SimCell::job_loop(uint64_t job_number) {
     const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(samples[i].t_s / config_.speed));
     std::this_thread::sleep_until(due);
     const auto c0 = Clock::now();
+    late_us.push_back(std::chrono::duration<double, std::micro>(c0 - due).count());
     const PlaySample& p = samples[i];
     while (tr + 1 < trace.size() && trace[tr + 1].t_s <= p.t_s) ++tr;
     Telemetry t;
@@ -651,10 +680,12 @@ void SimCell::job_loop(uint64_t job_number) {
   summary["rho_seed"] = app::rho_to_deg(rho_seed);
   summary["duration_s"] = duration_s;
   summary["loop_compute_us"] = app::percentiles_json(cycle_us);
+  summary["loop_wake_late_us"] = app::percentiles_json(late_us);
   summary["loop_cycles"] = cycle_us.size();
+  summary["loop_rate_hz"] = config_.loop_rate_hz;
   if (outcome == "complete") {
     std::lock_guard<std::mutex> lock(m_);
-    transition("Completing", "end of path");
+    if (sm_.state() == PackmlState::Execute) finish_state("end of path");
   }
   if (outcome == "complete") {
     const Vec4 rho_true = report.setup.rho_true;
@@ -691,9 +722,9 @@ void SimCell::job_loop(uint64_t job_number) {
   std::lock_guard<std::mutex> lock(m_);
   loop_us_ = cycle_us;
   summary_ = summary;
-  if (outcome == "complete") transition("Complete", "job complete");
-  else if (outcome == "stopped") transition("Stopped", "stopped by command");
-  else transition("Aborted", state_ == "Aborting" ? "aborted" : "aborted by command");
+  if (outcome == "complete") finish_state("dataset recorded");
+  else finish_state(outcome == "stopped" ? "robot at rest" : "retracted");
+  job_ended_ = true;
   emit({{"type", "job_done"}, {"summary", summary}});
 }
 

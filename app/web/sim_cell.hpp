@@ -18,6 +18,7 @@
 #include "app/sim/simulation.hpp"
 #include "app/web/cell_service.hpp"
 #include "app/web/latest_value.hpp"
+#include "control/packml_state_machine.hpp"
 #include "vision/camera_model.hpp"
 
 namespace sram::web {
@@ -63,7 +64,12 @@ class SimCell final : public CellService {
 
  private:
   enum class Request : int { None, Hold, Unhold, Stop, Abort };
-  void transition(const std::string& to, const std::string& cause);  // m_ held
+  // The PackML state machine (control/packml_state_machine): commands and state-complete events,
+  // each transition sent to the browsers with its cause. All with m_ held.
+  CommandResult apply(PackmlCommand c, uint64_t id, const char* detail);
+  bool finish_state(const char* detail);
+  void emit_state(const Transition* t);
+  double now_s() const;
   std::vector<std::string> allowed_locked() const;
   void emit(const nlohmann::json& event);
   void camera_loop();
@@ -74,7 +80,9 @@ class SimCell final : public CellService {
   SimCellConfig config_;
   mutable std::mutex m_;           // job, state, alarms, seed; never taken by the playback loop's cycle
   Listener listener_;
-  std::string state_ = "Stopped";
+  PackmlStateMachine sm_;
+  std::chrono::steady_clock::time_point epoch_;
+  bool job_ended_ = true;          // the job thread has finished its work
   bool job_loaded_ = false;
   app::Scenario scenario_;
   Part part_;
@@ -84,7 +92,6 @@ class SimCell final : public CellService {
   Vec4 rho_seed_ = Vec4::Zero();
   Mat4 P_seed_ = Mat4::Identity();
   uint64_t job_number_ = 0;
-  std::deque<std::pair<std::string, CommandOutcome>> seen_ids_;
   std::vector<nlohmann::json> alarms_;
   int next_alarm_id_ = 1;
   double tare_N_[3] = {0, 0, 0};

@@ -50,6 +50,7 @@ def main():
     ap.add_argument("--browsers", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=240.0)
     ap.add_argument("--scenario", default="")
+    ap.add_argument("--no-record", action="store_true")
     args = ap.parse_args()
     deadline = time.time() + args.timeout
     tmp = tempfile.mkdtemp(prefix="sram_browser_")
@@ -63,6 +64,8 @@ def main():
                "--speed", str(args.speed), "--assets", os.path.join(args.source, "app", "web")]
         if args.scenario:
             cmd += ["--scenario", args.scenario]
+        if args.no_record:
+            cmd += ["--no-record"]
         server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         line = server.stdout.readline().decode()
         m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
@@ -72,6 +75,19 @@ def main():
         print("web_browser: server on 127.0.0.1 port %d" % port, flush=True)
         threading.Thread(target=lambda: [None for _ in server.stdout], daemon=True).start()
         url = "http://127.0.0.1:%d/" % port
+        rss = []  # (t_s, state, VmRSS kB) of the server, every 2 s
+
+        def sample_rss():
+            t0 = time.time()
+            while server.poll() is None:
+                try:
+                    with open("/proc/%d/status" % server.pid) as f:
+                        kb = int(re.search(r"VmRSS:\s+(\d+)", f.read()).group(1))
+                    rss.append((time.time() - t0, kb))
+                except (OSError, AttributeError):
+                    pass
+                time.sleep(2)
+        threading.Thread(target=sample_rss, daemon=True).start()
 
         d = browser(tmp, 0)
         drivers.append(d)
@@ -96,7 +112,7 @@ def main():
         wait(lambda d: d.find_element(By.ID, "cam-status").text == "part found", "part located")
         wait(lambda d: len(d.find_elements(By.CSS_SELECTOR, "#cam-svg polyline")) >= 2, "overlay drawn")
         if args.screenshot:
-            d.save_screenshot(args.screenshot.replace(".png", "-camera.png"))
+            d.save_screenshot(os.path.join(os.path.dirname(args.screenshot), "camera-view.png"))
         d.find_element(By.ID, "cam-accept").click()
         wait(lambda d: d.find_element(By.ID, "state").text == "Idle", "Idle after accepting the seed")
 
@@ -116,11 +132,21 @@ def main():
             extra.append(e)
         wait(lambda d: d.find_element(By.ID, "cmd-start").is_enabled(), "start allowed")
         d.find_element(By.ID, "cmd-start").click()
-        wait(lambda d: d.find_element(By.ID, "run-state").text == "Execute", "Execute", 90)
+        wait(lambda d: d.find_element(By.ID, "run-state").text == "Execute", "Execute", max(120, deadline - time.time()))
         print("web_browser: Execute", flush=True)
+        rss_execute = len(rss)
         shot = False
+        rss_end = None
         while True:
             state = d.find_element(By.ID, "run-state").text
+            if rss_end is None and state in ("Completing", "Complete"):
+                rss_end = len(rss)
+                ex = [kb for _, kb in rss[rss_execute:rss_end]]
+                if ex:
+                    q = len(ex) // 4 or 1
+                    print("web_browser: server RSS during Execute (MB): first %.1f, max %.1f, last %.1f; first quarter "
+                          "mean %.1f, last quarter mean %.1f (%d samples, 2 s apart)" % (ex[0] / 1024, max(ex) / 1024,
+                          ex[-1] / 1024, sum(ex[:q]) / q / 1024, sum(ex[-q:]) / q / 1024, len(ex)), flush=True)
             if state == "Complete":
                 break
             if time.time() > deadline:

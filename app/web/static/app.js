@@ -413,6 +413,7 @@ function renderSummary(s) {
     rows.push(['path error RMS mm', 'nominal ' + fmt(s.path_error_rms_mm.nominal, 3) + ', SRAM ' + fmt(s.path_error_rms_mm.sram, 3)]);
   }
   if (s.loop_compute_us) rows.push(['loop compute us p50 / p99', fmt(s.loop_compute_us.median, 1) + ' / ' + fmt(s.loop_compute_us.p99, 1)]);
+  if (s.loop_wake_late_us) rows.push(['loop wake-up late us p50 / p99', fmt(s.loop_wake_late_us.median, 0) + ' / ' + fmt(s.loop_wake_late_us.p99, 0)]);
   $('run-summary').innerHTML = rows.map((r) => '<tr><td>' + r[0] + '</td><td>' + esc(r[1]) + '</td></tr>').join('');
 }
 
