@@ -8,6 +8,26 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wno-deprecated-copy -Wno-class-memaccess)
+# Fuzzing (tests/fuzz/README.md): CC=clang CXX=clang++ cmake -S . -B build-fuzz -DSRAM_FUZZ=ON builds
+# only the libFuzzer targets and the libraries they need, everything instrumented.
+option(SRAM_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
+if(SRAM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# Sanitizer builds of the test suite (tests/sanitize.sh): address (ASan + UBSan) or thread (TSan:
+# only the suites that start threads, see threads_filter_* below).
+set(SRAM_SANITIZE "" CACHE STRING "Sanitizer build: address (ASan+UBSan), thread (TSan) or empty")
+if(SRAM_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=address,undefined)
+elseif(SRAM_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=thread)
+elseif(NOT SRAM_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "SRAM_SANITIZE must be address, thread or empty, not '${SRAM_SANITIZE}'")
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
@@ -59,17 +79,23 @@ find_package(Threads REQUIRED)
 sram_library(sram_control control sram_registration sram_contact Threads::Threads)
 sram_library(sram_calib calib ${OpenCV_LIBS})
 sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
+if(SRAM_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 # Device drivers and their simulated peers (contact/devices, control/devices, vision/devices).
-target_link_libraries(sram_contact PUBLIC Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
+# PRIVATE: only the driver sources need these headers, so the compile flags of everything that
+# uses sram_contact / sram_control / sram_vision stay as they were (and ccache stays warm).
+target_link_libraries(sram_contact PRIVATE Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/control/devices)
 protobuf_generate(TARGET sram_control LANGUAGE cpp
   PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices/egm.proto
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)  # -> generated/control/devices/egm.pb.*
 target_include_directories(sram_control PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(sram_control PUBLIC Threads::Threads protobuf::libprotobuf)
-target_link_libraries(sram_vision PUBLIC Threads::Threads PkgConfig::ARAVIS)
+target_link_libraries(sram_control PRIVATE Threads::Threads protobuf::libprotobuf)
+target_link_libraries(sram_vision PRIVATE Threads::Threads PkgConfig::ARAVIS)
 
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.
@@ -101,9 +127,20 @@ set(test_libs_control sram_control)
 set(test_libs_calib sram_calib)
 set(test_libs_vision sram_vision)
 set(test_libs_app sram_app)
-set(test_libs_devices sram_contact sram_control sram_vision)
+set(test_libs_devices sram_contact sram_control sram_vision PkgConfig::ARAVIS Threads::Threads)
+# The tests that start threads, per suite (a gtest filter): the ThreadSanitizer build
+# (SRAM_SANITIZE=thread) builds only these suites and labels these tests `threads`
+# (tests/sanitize.sh runs ctest -L threads). A new threaded suite adds its line here.
+set(threads_filter_app "MonteCarlo*")
+set(threads_filter_control "SpscQueue*:LatestValue*:Realtime*:Lockstep*:ControlCycle*:Histogram*:JobRuntime*")
+foreach(s runtime cell devices web server)
+  set(threads_filter_${s} "*")
+endforeach()
 foreach(suite registration contact control calib vision app devices)
   file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
+  if(SRAM_SANITIZE STREQUAL "thread" AND NOT DEFINED threads_filter_${suite})
+    set(test_srcs "")
+  endif()
   if(test_srcs)
     add_executable(test_${suite} ${test_srcs})
     target_link_libraries(test_${suite} PRIVATE ${test_libs_${suite}} GTest::gtest_main)
@@ -114,7 +151,14 @@ foreach(suite registration contact control calib vision app devices)
     if(suite STREQUAL "app")
       add_dependencies(test_${suite} sram)
     endif()
-    gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+    if(SRAM_SANITIZE STREQUAL "thread")
+      gtest_discover_tests(test_${suite} TEST_FILTER "${threads_filter_${suite}}" DISCOVERY_TIMEOUT 120
+                           PROPERTIES TIMEOUT 1800 LABELS threads)
+    elseif(SRAM_SANITIZE STREQUAL "address")
+      gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 1800)
+    else()
+      gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+    endif()
   endif()
 endforeach()
 
@@ -125,14 +169,18 @@ if(web_test_srcs)
   add_executable(test_web ${web_test_srcs})
   target_link_libraries(test_web PRIVATE sram_web PkgConfig::HTTPLIB GTest::gtest_main)
   target_compile_definitions(test_web PRIVATE SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  gtest_discover_tests(test_web DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(SRAM_SANITIZE STREQUAL "thread")  # server threads: part of the TSan stage (not the browser test)
+    gtest_discover_tests(test_web DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 1800 LABELS threads)
+  else()
+    gtest_discover_tests(test_web DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
   add_test(NAME web_browser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/web/browser_test.py
            --sram $<TARGET_FILE:sram> --source ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(web_browser PROPERTIES TIMEOUT 300)
 endif()
 
 file(GLOB bench_srcs CONFIGURE_DEPENDS tests/bench/*.cpp)
-if(bench_srcs)
+if(bench_srcs AND SRAM_SANITIZE STREQUAL "")
   add_executable(sram_bench ${bench_srcs})
   target_link_libraries(sram_bench PRIVATE sram_app benchmark::benchmark benchmark::benchmark_main)
   target_compile_definitions(sram_bench PRIVATE SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

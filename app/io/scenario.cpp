@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <algorithm>
 #include <map>
@@ -54,11 +55,16 @@ void set_key(YAML::Node root, const std::string& key, const YAML::Node& value) {
 }
 
 // Collects every leaf key of a map as dotted paths, with the line it stands on.
-void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::string, int>& out) {
+void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::string, int>& out,
+               const std::string& file) {
   for (auto it = node.begin(); it != node.end(); ++it) {
+    // A complex key ("? [a, b]: ...") or a null key is not a scenario key (and not a string).
+    if (!it->first.IsScalar())
+      throw InputError(located(file, it->first.Mark().line + 1, "a key must be a plain name" +
+                                                                    (prefix.empty() ? "" : " (under '" + prefix + "')")));
     const std::string key = prefix.empty() ? it->first.as<std::string>() : prefix + "." + it->first.as<std::string>();
     if (it->second.IsMap()) {
-      leaf_keys(it->second, key, out);
+      leaf_keys(it->second, key, out, file);
     } else {
       out[key] = it->first.Mark().line + 1;
     }
@@ -218,7 +224,8 @@ std::string scenario_yaml(const Scenario& s) {
     << YAML::Value << s.contact_model << YAML::Key << "window_observations" << YAML::Value << s.window_observations
     << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
     << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
-    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::EndMap;
+    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::Key << "robust_loss" << YAML::Value
+    << s.robust_loss << YAML::Key << "robust_k" << YAML::Value << s.robust_k << YAML::EndMap;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
   if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
   e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
@@ -235,16 +242,25 @@ std::string scenario_yaml(const Scenario& s) {
 
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides) {
   if (!fs::is_regular_file(yaml_path)) throw InputError(located(yaml_path, 0, "cannot open scenario file"));
+  std::ifstream in(yaml_path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw InputError(located(yaml_path, 0, "cannot read scenario file"));
+  return parse_scenario(text.str(), yaml_path, overrides);
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
+                        const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(yaml_path);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(located(yaml_path, e.mark.line + 1, "not valid YAML: " + e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw InputError(located(yaml_path, 1, "a scenario must be a YAML map of keys"));
   std::map<std::string, int> file_keys;
-  leaf_keys(root, "", file_keys);
+  leaf_keys(root, "", file_keys, yaml_path);
 
   std::map<std::string, int> set_keys;
   for (const std::string& o : overrides) {
@@ -320,6 +336,8 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   s.compliance_rel_sigma = r.number("sram.compliance_rel_sigma", s.compliance_rel_sigma, -1, 10);
   s.filter_cutoff_hz = r.number("sram.filter_cutoff_hz", s.filter_cutoff_hz, 0, 1e4, true);
   s.contact_threshold_N = r.number("sram.contact_threshold_N", s.contact_threshold_N, 0, 1e4, true);
+  s.robust_loss = r.text("sram.robust_loss", s.robust_loss, {"none", "huber", "cauchy", "geman_mcclure"});
+  s.robust_k = r.number("sram.robust_k", s.robust_k, 0, 100, true);
 
   if (r.has("camera.file")) {
     const std::string cam = r.text("camera.file", "");
@@ -394,6 +412,8 @@ RegistrationConfig registration_config(const Scenario& s) {
   c.S = Vec2(s.S_sigma_mm[0] * s.S_sigma_mm[0], s.S_sigma_mm[1] * s.S_sigma_mm[1]).asDiagonal();
   // The assumed stiffness is k (1 + e), so the true compliance is (1 + e) times the assumed one:
   // |e| is the relative 1-sigma consider uncertainty of the compliance unless given explicitly.
+  c.robust.kind = robust_kind_from_string(s.robust_loss, s.path);
+  c.robust.k = s.robust_k;
   c.stiffness_rel_sigma = s.compliance_rel_sigma >= 0 ? s.compliance_rel_sigma : std::abs(s.tool_stiffness_error);
   return c;
 }

@@ -58,6 +58,8 @@ struct Scenario {
   // Bounded cost: beyond window + fold observations the oldest `fold` are folded into a prior.
   int window_observations = 500;
   int fold_observations = 250;
+  std::string robust_loss = "none";               // none | huber | cauchy | geman_mcclure (robust_loss.hpp)
+  double robust_k = 1.345;                        // sigmas of S_i
 
   std::string camera_yaml;                        // vision: camera file (resolved), "" = default camera
   // Uncertainty of the camera-to-robot registration (hand-eye calibration), added to the located
@@ -77,6 +79,10 @@ struct Scenario {
 /// Reads the YAML file, applies `overrides` ("dotted.key=value", YAML syntax for the value) and
 /// checks every value. Throws InputError naming the file and the key on any problem.
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides = {});
+/// The same from the YAML text in memory; `yaml_path` names it in errors and is the folder that
+/// relative part.dxf / camera.file resolve against (the file is not read).
+Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
+                        const std::vector<std::string>& overrides = {});
 
 /// The scenario as YAML text with every key of Scenario (full double precision), so that
 /// load_scenario of the text gives the same scenario back. part.dxf and camera.file are written
