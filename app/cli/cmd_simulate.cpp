@@ -29,6 +29,7 @@ void add_simulate_command(CLI::App& app) {
     const Part part = load_part(s.part_dxf, s.part_index);
     const std::string out = args->out.empty() ? "runs/" + s.name : args->out;
     SimulationReport report = simulate(s, part, true);
+    for (const std::string& w : report.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     write_simulation_outputs(report, out);
     if (!args->record.empty()) record_dataset(report, args->record);
     std::printf("%s", summary_table(summary_json(report)).c_str());

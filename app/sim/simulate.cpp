@@ -10,9 +10,18 @@
 
 namespace sram::app {
 
+std::vector<UnreachedStretch> unreached_edges(const SimulationSetup& setup) {
+  // The path was planned at this offset: every lap sample lies at it from the outline.
+  for (const PathSample& p : setup.path)
+    if (!p.lead_in) return offset_path(setup.part.outer, setup.nominal->closest_point(p.p).distance).unreached;
+  return {};
+}
+
 SimulationReport simulate(const Scenario& s, const Part& part, bool show_progress) {
   SimulationReport r;
   r.setup = prepare_simulation(s, part);
+  r.unreached = unreached_edges(r.setup);
+  for (const UnreachedStretch& u : r.unreached) r.warnings.push_back(describe(u, s.tool_diameter_mm));
   show_progress = show_progress && isatty(fileno(stderr));  // a log file gets no \r progress
   if (s.prior_source == "vision") seed_from_vision(r.setup);
   int last_percent = -1;
@@ -70,6 +79,12 @@ nlohmann::json summary_json(const SimulationReport& r) {
   j["simulated_s"] = r.sram.simulated_s;
   j["observations"] = r.sram.observations;
   j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
+  j["warnings"] = r.warnings;
+  j["unreachable"] = json::array();
+  for (const UnreachedStretch& u : r.unreached)
+    j["unreachable"].push_back({{"dxf_line", u.dxf_line}, {"primitive", u.primitive}, {"from_mm", u.from_mm},
+                                {"to_mm", u.to_mm}, {"from_xy_mm", {u.from.x(), u.from.y()}},
+                                {"to_xy_mm", {u.to.x(), u.to.y()}}, {"depth_mm", u.depth_mm}});
   return j;
 }
 

@@ -12,7 +12,12 @@ namespace sram::app {
 struct SimulationReport {
   SimulationSetup setup;
   RunResult nominal, sram;
+  std::vector<UnreachedStretch> unreached;  // stretches of the edge the tool cannot reach
+  std::vector<std::string> warnings;        // one line each, for the user
 };
+
+/// The planner's unreached stretches for the setup's path (planned at the nominal path's offset).
+std::vector<UnreachedStretch> unreached_edges(const SimulationSetup& setup);
 
 /// Prepares the setup (seeding from the camera when prior.source is vision) and runs both.
 SimulationReport simulate(const Scenario& s, const Part& part, bool show_progress);
