@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <algorithm>
 #include <map>
@@ -54,11 +55,16 @@ void set_key(YAML::Node root, const std::string& key, const YAML::Node& value) {
 }
 
 // Collects every leaf key of a map as dotted paths, with the line it stands on.
-void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::string, int>& out) {
+void leaf_keys(const YAML::Node& node, const std::string& prefix, std::map<std::string, int>& out,
+               const std::string& file) {
   for (auto it = node.begin(); it != node.end(); ++it) {
+    // A complex key ("? [a, b]: ...") or a null key is not a scenario key (and not a string).
+    if (!it->first.IsScalar())
+      throw InputError(located(file, it->first.Mark().line + 1, "a key must be a plain name" +
+                                                                    (prefix.empty() ? "" : " (under '" + prefix + "')")));
     const std::string key = prefix.empty() ? it->first.as<std::string>() : prefix + "." + it->first.as<std::string>();
     if (it->second.IsMap()) {
-      leaf_keys(it->second, key, out);
+      leaf_keys(it->second, key, out, file);
     } else {
       out[key] = it->first.Mark().line + 1;
     }
@@ -122,6 +128,19 @@ class Reader {
       fail(n, "key '" + key + "' = '" + v + "' must be one of: " + list);
     }
     return v;
+  }
+
+  bool flag(const std::string& key, bool fallback) {
+    known_.insert(key);
+    key_ = key;
+    const YAML::Node n = find(root_, key);
+    if (!n.IsDefined() || n.IsNull()) return fallback;
+    if (!n.IsScalar()) fail(n, "key '" + key + "' must be true or false");
+    const std::string v = n.as<std::string>();
+    if (v == "true" || v == "on" || v == "yes") return true;
+    if (v == "false" || v == "off" || v == "no") return false;
+    fail(n, "key '" + key + "' = '" + v + "' must be true or false");
+    return fallback;
   }
 
   // A value given with --set has no line in the file: say where it came from instead.
@@ -205,11 +224,17 @@ std::string scenario_yaml(const Scenario& s) {
     << YAML::Value << s.contact_model << YAML::Key << "window_observations" << YAML::Value << s.window_observations
     << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
     << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
-    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::EndMap;
+    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::Key << "robust_loss" << YAML::Value
+    << s.robust_loss << YAML::Key << "robust_k" << YAML::Value << s.robust_k << YAML::EndMap;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
   if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
   e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
     << "extrinsics_sigma_deg" << YAML::Value << s.camera_extrinsics_sigma_deg << YAML::EndMap;
+  e << YAML::Key << "probe" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
+    << s.probe_enabled;
+  emit_list(e, "forces_N", s.probe_forces_N);
+  e << YAML::Key << "settle_s" << YAML::Value << s.probe_settle_s << YAML::Key << "hold_s" << YAML::Value
+    << s.probe_hold_s << YAML::EndMap;
   e << YAML::Key << "seed" << YAML::Value << s.seed;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
@@ -217,16 +242,25 @@ std::string scenario_yaml(const Scenario& s) {
 
 Scenario load_scenario(const std::string& yaml_path, const std::vector<std::string>& overrides) {
   if (!fs::is_regular_file(yaml_path)) throw InputError(located(yaml_path, 0, "cannot open scenario file"));
+  std::ifstream in(yaml_path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw InputError(located(yaml_path, 0, "cannot read scenario file"));
+  return parse_scenario(text.str(), yaml_path, overrides);
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
+                        const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(yaml_path);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(located(yaml_path, e.mark.line + 1, "not valid YAML: " + e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw InputError(located(yaml_path, 1, "a scenario must be a YAML map of keys"));
   std::map<std::string, int> file_keys;
-  leaf_keys(root, "", file_keys);
+  leaf_keys(root, "", file_keys, yaml_path);
 
   std::map<std::string, int> set_keys;
   for (const std::string& o : overrides) {
@@ -302,6 +336,8 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   s.compliance_rel_sigma = r.number("sram.compliance_rel_sigma", s.compliance_rel_sigma, -1, 10);
   s.filter_cutoff_hz = r.number("sram.filter_cutoff_hz", s.filter_cutoff_hz, 0, 1e4, true);
   s.contact_threshold_N = r.number("sram.contact_threshold_N", s.contact_threshold_N, 0, 1e4, true);
+  s.robust_loss = r.text("sram.robust_loss", s.robust_loss, {"none", "huber", "cauchy", "geman_mcclure"});
+  s.robust_k = r.number("sram.robust_k", s.robust_k, 0, 100, true);
 
   if (r.has("camera.file")) {
     const std::string cam = r.text("camera.file", "");
@@ -309,6 +345,10 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
   }
   s.camera_extrinsics_sigma_mm = r.number("camera.extrinsics_sigma_mm", s.camera_extrinsics_sigma_mm, 0, 100);
   s.camera_extrinsics_sigma_deg = r.number("camera.extrinsics_sigma_deg", s.camera_extrinsics_sigma_deg, 0, 90);
+  s.probe_enabled = r.flag("probe.enabled", s.probe_enabled);
+  s.probe_forces_N = r.numbers<2>("probe.forces_N", s.probe_forces_N, 0, 1e4, true);
+  s.probe_settle_s = r.number("probe.settle_s", s.probe_settle_s, 0, 60);
+  s.probe_hold_s = r.number("probe.hold_s", s.probe_hold_s, 0, 600, true);
   const double seed = r.number("seed", s.seed, 0, 4294967295.0);
   if (seed != std::floor(seed)) r.fail_key("seed", "key 'seed' must be a whole number");
   s.seed = static_cast<unsigned>(seed);
@@ -330,6 +370,12 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
                                               std::to_string(deflection_mm) + " mm, more than its radius");
   if (s.sigma_a_min_mm >= s.sigma_a0_mm)
     r.fail_key("sram.sigma_a_min_mm", "key 'sram.sigma_a_min_mm' must be smaller than sram.sigma_a0_mm");
+  if (s.probe_enabled) {
+    if (std::abs(s.probe_forces_N[1] - s.probe_forces_N[0]) < 0.5)
+      r.fail_key("probe.forces_N", "key 'probe.forces_N' levels must differ by at least 0.5 N");
+    if (1000.0 * std::max(s.probe_forces_N[0], s.probe_forces_N[1]) / s.tool_stiffness_N_per_m >= 0.5 * s.tool_diameter_mm)
+      r.fail_key("probe.forces_N", "key 'probe.forces_N' deflects the tool by more than its radius");
+  }
   if (s.truth_rho[3] <= -0.5 * s.tool_diameter_mm)
     r.fail_key("truth.rho", "key 'truth.rho' makes the true tool radius <= 0");
 
@@ -366,6 +412,8 @@ RegistrationConfig registration_config(const Scenario& s) {
   c.S = Vec2(s.S_sigma_mm[0] * s.S_sigma_mm[0], s.S_sigma_mm[1] * s.S_sigma_mm[1]).asDiagonal();
   // The assumed stiffness is k (1 + e), so the true compliance is (1 + e) times the assumed one:
   // |e| is the relative 1-sigma consider uncertainty of the compliance unless given explicitly.
+  c.robust.kind = robust_kind_from_string(s.robust_loss, s.path);
+  c.robust.k = s.robust_k;
   c.stiffness_rel_sigma = s.compliance_rel_sigma >= 0 ? s.compliance_rel_sigma : std::abs(s.tool_stiffness_error);
   return c;
 }
