@@ -140,6 +140,8 @@ set(threads_filter_control "SpscQueue*:LatestValue*:Realtime*:Lockstep*:ControlC
 foreach(s runtime cell devices web server)
   set(threads_filter_${s} "*")
 endforeach()
+# Aravis and GLib run their own threads without TSan instrumentation: the camera tests stay out.
+set(threads_filter_devices "NetFt*:Egm*")
 foreach(suite registration contact control calib vision app devices)
   file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
   if(SRAM_SANITIZE STREQUAL "thread" AND NOT DEFINED threads_filter_${suite})
