@@ -174,6 +174,7 @@ def main():
         for e in extra:
             print("web_browser: extra browser latency ms: %s" % json.dumps(e.execute_script("return window.sramLatency()")))
         print("web_browser: summary: " + summary.replace("\n", "; "), flush=True)
+        print("web_browser: %d browser(s) connected during the job" % len(drivers), flush=True)
         print("1 passed, 0 failed")
     finally:
         for d in drivers:
