@@ -1,4 +1,4 @@
-// CadModel queries on the paper's sample part: the full kd-tree query and the local one.
+// CadModel queries on the paper's sample part: the full query and the local one.
 #include <benchmark/benchmark.h>
 
 #include <fstream>
@@ -55,7 +55,8 @@ void BM_CadModelClosestPointNear(benchmark::State& state) {
 }
 BENCHMARK(BM_CadModelClosestPointNear);
 
-// The kd-tree path: the paper part with its lobe split into 64 arcs (more pieces than the
+// The indexed path (a kd-tree until issue 11, now the grid; the name is kept so that figures
+// compare across versions): the paper part with its lobe split into 64 arcs (more pieces than the
 // brute-force threshold).
 void BM_CadModelClosestPointKdTree(benchmark::State& state) {
   const sram::CadModel paper = paper_model();
