@@ -92,6 +92,30 @@ CalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const std
   return res;
 }
 
+cv::Matx<double, 6, 6> pnp_covariance(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
+                                      const cv::Vec3d& rvec, const cv::Vec3d& tvec_mm, const cv::Matx33d& K,
+                                      const cv::Vec<double, 5>& dist) {
+  const int n = static_cast<int>(obj.size());
+  if (n < 4 || static_cast<int>(img.size()) != n) throw InputError("calibrate: at least 4 corners are needed");
+  std::vector<cv::Point2d> proj;
+  cv::Mat jac;  // 2n x (3 + 3 + 2 + 2 + 5): d(u, v) / d(rvec, tvec, f, c, dist)
+  std::vector<cv::Point3d> obj_d(obj.begin(), obj.end());
+  cv::projectPoints(obj_d, rvec, tvec_mm, K, dist, proj, jac);
+  cv::Matx<double, 6, 6> JtJ = cv::Matx<double, 6, 6>::zeros();
+  double ss = 0;
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2d d = cv::Point2d(img[i]) - proj[i];
+    ss += d.dot(d);
+    for (int r = 0; r < 2; ++r) {
+      const double* row = jac.ptr<double>(2 * i + r);
+      for (int a = 0; a < 6; ++a)
+        for (int b = 0; b < 6; ++b) JtJ(a, b) += row[a] * row[b];
+    }
+  }
+  const double s2 = ss / std::max(1, 2 * n - 6);
+  return JtJ.inv(cv::DECOMP_CHOLESKY) * s2;
+}
+
 TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, cv::Size board, double square_mm,
                                  const cv::Matx33d& K, const cv::Vec<double, 5>& dist,
                                  const CornerOptions& copt) {
@@ -104,6 +128,7 @@ TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, 
   TableExtrinsics ext;
   cv::solvePnP(obj, corners, K, dist, ext.rvec, ext.tvec_mm, false, cv::SOLVEPNP_ITERATIVE);
   ext.rms_px = view_rms(obj, corners, ext.rvec, ext.tvec_mm, K, dist);
+  ext.cov = pnp_covariance(obj, corners, ext.rvec, ext.tvec_mm, K, dist);
   return ext;
 }
 

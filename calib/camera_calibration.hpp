@@ -47,7 +47,16 @@ CalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const std
 struct TableExtrinsics {
   cv::Vec3d rvec, tvec_mm;  // table frame in the camera frame: X_cam = R(rvec) X_table + tvec
   double rms_px = 0.0;      // reprojection RMS of the board corners at that pose
+  /// Covariance of (rvec rad, tvec mm), order rx ry rz tx ty tz: sigma^2 (J^T J)^-1 with J the
+  /// reprojection Jacobian at the solution (cv::projectPoints) and sigma^2 = sum r^2 / (2N - 6)
+  /// the residual variance of the corners (Gauss-Newton covariance of the least-squares PnP).
+  cv::Matx<double, 6, 6> cov;
 };
+
+/// The covariance above for board points `obj` seen at `img` with the pose (rvec, tvec_mm).
+cv::Matx<double, 6, 6> pnp_covariance(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
+                                      const cv::Vec3d& rvec, const cv::Vec3d& tvec_mm, const cv::Matx33d& K,
+                                      const cv::Vec<double, 5>& dist);
 
 /// Pose of the table (= the board's frame, board lying on the table) from one image, given the
 /// intrinsics. Throws InputError naming `name` when the board is not found.

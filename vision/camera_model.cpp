@@ -1,5 +1,6 @@
 #include "vision/camera_model.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -39,6 +40,15 @@ void validate_camera(const CameraModel& cam) {
     fail("camera_matrix: principal point lies outside the " + std::to_string(cam.width) + "x" +
          std::to_string(cam.height) + " image");
   if (!(cam.rms_px >= 0.0) || !std::isfinite(cam.rms_px)) fail("rms_reprojection_error_px must be >= 0");
+  if (!cam.extrinsics_cov.allFinite()) fail("table_extrinsics.covariance has a non-finite value");
+  if (cam.has_extrinsics_cov()) {
+    if ((cam.extrinsics_cov - cam.extrinsics_cov.transpose()).cwiseAbs().maxCoeff() >
+        1e-9 * cam.extrinsics_cov.cwiseAbs().maxCoeff())
+      fail("table_extrinsics.covariance must be symmetric");
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(cam.extrinsics_cov);
+    if (es.eigenvalues().minCoeff() < -1e-12 * es.eigenvalues().maxCoeff())
+      fail("table_extrinsics.covariance must be positive semi-definite");
+  }
   // The table must face the camera: depth of the table origin > 0 and the view not edge-on.
   const Eigen::Matrix3d R = rotation(cam.rvec);
   if (!(cam.tvec_mm[2] > 0.0)) fail("table_extrinsics: the table origin is not in front of the camera (tvec z <= 0)");
@@ -74,42 +84,57 @@ CameraModel look_at_camera(int width, int height, const Eigen::Vector3d& eye_mm,
   return cam;
 }
 
-std::vector<cv::Point2d> project(const CameraModel& cam, const std::vector<Eigen::Vector2d>& table_mm) {
+std::vector<cv::Point2d> project(const CameraModel& cam, const std::vector<Eigen::Vector2d>& table_mm,
+                                 double height_mm) {
   std::vector<cv::Point3d> obj;
   obj.reserve(table_mm.size());
-  for (const auto& p : table_mm) obj.emplace_back(p.x(), p.y(), 0.0);
+  for (const auto& p : table_mm) obj.emplace_back(p.x(), p.y(), height_mm);
   std::vector<cv::Point2d> px;
   if (!obj.empty()) cv::projectPoints(obj, cam.rvec, cam.tvec_mm, cam.K, cam.dist, px);
   return px;
 }
 
-cv::Point2d project(const CameraModel& cam, const Eigen::Vector2d& table_mm) {
-  return project(cam, std::vector<Eigen::Vector2d>{table_mm})[0];
+cv::Point2d project(const CameraModel& cam, const Eigen::Vector2d& table_mm, double height_mm) {
+  return project(cam, std::vector<Eigen::Vector2d>{table_mm}, height_mm)[0];
 }
 
-std::vector<Eigen::Vector2d> back_project(const CameraModel& cam, const std::vector<cv::Point2d>& px) {
-  std::vector<Eigen::Vector2d> out;
-  if (px.empty()) return out;
+std::vector<cv::Point2d> normalised_rays(const CameraModel& cam, const std::vector<cv::Point2d>& px) {
   std::vector<cv::Point2d> norm;
+  if (px.empty()) return norm;
   // Iterative undistortion, run to convergence (the default 5 iterations leave ~0.1 px at the
   // corners of a strongly distorted lens).
   cv::undistortPoints(px, norm, cam.K, cam.dist, cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 50, 1e-12));
-  const Eigen::Matrix3d R = rotation(cam.rvec);
-  const Eigen::Vector3d t(cam.tvec_mm[0], cam.tvec_mm[1], cam.tvec_mm[2]);
+  return norm;
+}
+
+std::vector<Eigen::Vector2d> intersect_plane(const std::vector<cv::Point2d>& rays, const cv::Vec3d& rvec,
+                                             const cv::Vec3d& tvec_mm, double height_mm) {
+  const Eigen::Matrix3d R = rotation(rvec);
+  const Eigen::Vector3d t(tvec_mm[0], tvec_mm[1], tvec_mm[2]);
   const Eigen::Vector3d c = -R.transpose() * t;  // camera centre in the table frame
-  out.reserve(px.size());
-  for (const auto& n : norm) {
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(rays.size());
+  for (const auto& n : rays) {
     const Eigen::Vector3d d = R.transpose() * Eigen::Vector3d(n.x, n.y, 1.0);
-    const double s = -c.z() / d.z();
+    const double s = (height_mm - c.z()) / d.z();
     const Eigen::Vector3d X = c + s * d;
     out.emplace_back(X.x(), X.y());
   }
   return out;
 }
 
-Eigen::Vector2d back_project(const CameraModel& cam, const cv::Point2d& px) {
-  return back_project(cam, std::vector<cv::Point2d>{px})[0];
+std::vector<Eigen::Vector2d> back_project(const CameraModel& cam, const std::vector<cv::Point2d>& px,
+                                          double height_mm) {
+  return intersect_plane(normalised_rays(cam, px), cam.rvec, cam.tvec_mm, height_mm);
+}
+
+Eigen::Vector2d back_project(const CameraModel& cam, const cv::Point2d& px, double height_mm) {
+  return back_project(cam, std::vector<cv::Point2d>{px}, height_mm)[0];
+}
+
+Eigen::Vector3d camera_centre(const CameraModel& cam) {
+  return -rotation(cam.rvec).transpose() * Eigen::Vector3d(cam.tvec_mm[0], cam.tvec_mm[1], cam.tvec_mm[2]);
 }
 
 double mm_per_px(const CameraModel& cam, const Eigen::Vector2d& table_mm) {

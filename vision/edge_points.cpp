@@ -41,7 +41,31 @@ bool near_border(const std::vector<cv::Point>& c, cv::Size s) {
 
 }  // namespace
 
-Segmentation segment(const cv::Mat& image, double min_area_px) {
+std::vector<Region> regions_of(const cv::Mat& mask_in, double min_area_px, double min_hole_px) {
+  cv::Mat mask = mask_in.clone();  // findContours may modify its input in older OpenCV
+  std::vector<Region> out;
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hier;
+  cv::findContours(mask, contours, hier, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
+  for (size_t i = 0; i < contours.size(); ++i) {
+    if (hier[i][3] >= 0) continue;  // a hole; collected with its parent
+    Region r;
+    r.outer = contours[i];
+    r.area_px = std::abs(cv::contourArea(r.outer));
+    if (r.area_px < min_area_px) continue;
+    r.touches_border = near_border(r.outer, mask.size());
+    for (int c = hier[i][2]; c >= 0; c = hier[c][0]) {
+      const double a = std::abs(cv::contourArea(contours[c]));
+      if (a < std::max(4.0, min_hole_px)) continue;  // a speck or a closed scratch inside the part
+      r.area_px -= a;
+      r.holes.push_back(contours[c]);
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+Segmentation segment(const cv::Mat& image, double min_area_px, double min_hole_px) {
   if (image.empty()) throw InputError("image: empty or unreadable");
   const cv::Mat g8 = to_gray8(image);
   Segmentation seg;
@@ -71,24 +95,9 @@ Segmentation segment(const cv::Mat& image, double min_area_px) {
     throw InputError("image: part not found: no contrast between part and table (flat or pure-noise image)");
   // Remove isolated noise pixels, then take regions with their holes.
   cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
-  std::vector<std::vector<cv::Point>> contours;
-  std::vector<cv::Vec4i> hier;
-  cv::findContours(mask, contours, hier, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
-  for (size_t i = 0; i < contours.size(); ++i) {
-    if (hier[i][3] >= 0) continue;  // a hole; collected with its parent
-    Region r;
-    r.outer = contours[i];
-    r.area_px = std::abs(cv::contourArea(r.outer));
-    if (r.area_px < min_area_px) continue;
-    r.touches_border = near_border(r.outer, mask.size());
-    for (int c = hier[i][2]; c >= 0; c = hier[c][0]) {
-      const double a = std::abs(cv::contourArea(contours[c]));
-      if (a < 4.0) continue;  // a speck of noise inside the part
-      r.area_px -= a;
-      r.holes.push_back(contours[c]);
-    }
-    seg.regions.push_back(std::move(r));
-  }
+  seg.mask = mask.clone();
+  seg.noise = noise;
+  seg.regions = regions_of(mask, min_area_px, min_hole_px);
   // Edges from the lightly smoothed image: the symmetric blur moves no straight edge and halves
   // the noise of the gradient peak.
   smooth.convertTo(seg.gray, CV_32F);

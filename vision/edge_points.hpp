@@ -22,11 +22,17 @@ struct Segmentation {
   double threshold = 0;  // Otsu level on the 8-bit image
   double contrast = 0;   // mean part level minus mean table level (absolute)
   std::vector<Region> regions;  // of area >= min_area_px
+  cv::Mat mask;                 // CV_8U, 255 on the part's polarity (after removing specks)
+  double noise = 0;             // estimated image noise, grey levels
 };
+
+/// Connected regions of `mask` of area >= min_area_px with their holes of area >= min_hole_px
+/// (smaller holes, such as scratches closed into loops, are not the part's).
+std::vector<Region> regions_of(const cv::Mat& mask, double min_area_px, double min_hole_px);
 
 /// Otsu threshold; the table's polarity is the one covering most of the image border, the part
 /// is the other. Throws InputError for an empty image, a flat image or an unsupported type.
-Segmentation segment(const cv::Mat& image, double min_area_px);
+Segmentation segment(const cv::Mat& image, double min_area_px, double min_hole_px = 4.0);
 
 /// One edge point: position (px, distorted image), which contour it came from (0: outer,
 /// 1..: holes) and its order along it.

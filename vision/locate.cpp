@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "registration/error.hpp"
@@ -12,17 +13,6 @@ namespace sram {
 namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
-
-std::vector<Eigen::Vector2d> to_table(const CameraModel& cam, const std::vector<cv::Point>& c) {
-  std::vector<cv::Point2d> px(c.begin(), c.end());
-  return back_project(cam, px);
-}
-
-AreaMoments region_moments(const CameraModel& cam, const Region& r) {
-  std::vector<std::vector<Eigen::Vector2d>> holes;
-  for (const auto& h : r.holes) holes.push_back(to_table(cam, h));
-  return area_moments(to_table(cam, r.outer), holes);
-}
 
 AreaMoments cad_moments(const Part& part) {
   std::vector<std::vector<Eigen::Vector2d>> holes;
@@ -46,6 +36,45 @@ double inlier_fraction(const std::vector<double>& r, double tol) {
 
 }  // namespace
 
+namespace {
+
+struct Fitted {
+  FitResult fit;
+  double score = 0;
+};
+
+// Every coarse candidate refined; sorted best first by score (inlier fraction within tol).
+std::vector<Fitted> fit_candidates(const PartIndex& index, const AreaMoments& cad, const AreaMoments& seen,
+                                   const EdgeSet& edges, const LocateOptions& o, double gsd) {
+  std::vector<Fitted> fits;
+  for (const Eigen::Vector3d& start : coarse_candidates(cad, seen, o.ring))
+    fits.push_back({fit_pose(index, edges, start, o.fit), 0});
+  double sigma_best = 1e300;
+  for (const auto& f : fits) sigma_best = std::min(sigma_best, f.fit.sigma_mm);
+  // The tolerance for "on the outline" comes from the best fit's noise, floored at 0.3 px.
+  const double tol = std::max(3.0 * sigma_best, 0.3 * gsd);
+  for (auto& f : fits) f.score = inlier_fraction(f.fit.residual_mm, tol);
+  std::sort(fits.begin(), fits.end(), [](const Fitted& a, const Fitted& b) {
+    return a.score != b.score ? a.score > b.score : a.fit.rms_mm < b.fit.rms_mm;
+  });
+  return fits;
+}
+
+// "" when the fit passes the quality test, else the reason.
+std::string quality_failure(const FitResult& f, const LocateOptions& o, double gsd) {
+  if (f.sigma_mm > o.max_sigma_px * gsd)
+    return "the outline fit is far worse than the edge noise (robust residual sigma " + fmt(f.sigma_mm) + " mm = " +
+           fmt(f.sigma_mm / gsd) + " px > " + fmt(o.max_sigma_px) + " px)";
+  if (f.coverage < o.min_coverage)
+    return "only " + fmt(100 * f.coverage) + "% of the outline is matched (at least " + fmt(100 * o.min_coverage) +
+           "% needed)";
+  if (f.inlier_fraction < o.min_inlier_fraction)
+    return "only " + fmt(100 * f.inlier_fraction) + "% of the edge points lie on the outline";
+  return "";
+}
+
+}  // namespace
+
 LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraModel& cam, const LocateOptions& o) {
   validate_camera(cam);
   if (part.outer.empty()) throw InputError("part: no outer contour");
@@ -53,66 +82,109 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   if (image.cols != cam.width || image.rows != cam.height)
     throw InputError("image: " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
                      " does not match the camera's " + std::to_string(cam.width) + "x" + std::to_string(cam.height));
+  if (!(o.thickness_mm >= 0) || !std::isfinite(o.thickness_mm))
+    throw InputError("part: thickness must be a finite value >= 0 mm");
+  const double t = o.thickness_mm;
   const AreaMoments cad = cad_moments(part);
   if (!(cad.area > 0)) throw InputError("part: outline encloses no area");
+  const Eigen::Vector3d eye = camera_centre(cam);
+  if (!(eye.z() > t + 1.0)) throw InputError("camera: the camera is not above the part's top face");
 
   // Image scale at the image centre's table point, to size the area filter.
-  const Eigen::Vector2d centre_mm = back_project(cam, cv::Point2d(cam.K(0, 2), cam.K(1, 2)));
+  const Eigen::Vector2d centre_mm = back_project(cam, cv::Point2d(cam.K(0, 2), cam.K(1, 2)), t);
   const double gsd = mm_per_px(cam, centre_mm);
-  const Segmentation seg = segment(image, 0.2 * cad.area / (gsd * gsd * 4));
+  double min_hole_mm2 = 1e300;
+  for (const Loop& h : part.holes) min_hole_mm2 = std::min(min_hole_mm2, std::abs(signed_area(h)));
+  const double min_hole_px = part.holes.empty() ? 1e300 : 0.3 * min_hole_mm2 / (gsd * gsd);
+  const double min_area_px = 0.2 * cad.area / (gsd * gsd * 4);
+  const Segmentation seg = segment(image, min_area_px, min_hole_px);
 
-  // Part-sized regions (area measured on the table, so tilt and distortion do not matter).
-  std::vector<const Region*> whole, cut;
+  auto moments_of = [&](const Region& r) {
+    auto to_table = [&](const std::vector<cv::Point>& c) {
+      return back_project(cam, std::vector<cv::Point2d>(c.begin(), c.end()), t);
+    };
+    std::vector<std::vector<Eigen::Vector2d>> holes;
+    for (const auto& h : r.holes) holes.push_back(to_table(h));
+    return area_moments(to_table(r.outer), holes);
+  };
+  // Part-sized regions (area measured on the top face's plane, so tilt and distortion do not
+  // matter). Clutter touching the part merges with it into a larger region: an opening of
+  // growing radius cuts the contact necks until a part-sized region stands alone.
+  std::vector<Region> regions = seg.regions;
+  std::vector<const Region*> whole;
   std::vector<AreaMoments> whole_m;
-  double largest = 0;
-  for (const Region& r : seg.regions) {
-    const AreaMoments m = region_moments(cam, r);
-    largest = std::max(largest, m.area);
-    if (r.touches_border) {
-      if (m.area > 0.2 * cad.area) cut.push_back(&r);
-      continue;
+  double largest = 0, opening = 0;
+  bool cut = false, merged = false;
+  for (const double radius : {0.0, 2.0, 4.0, 7.0, 11.0}) {
+    if (radius > 0) {
+      if (!merged) break;
+      const int k = static_cast<int>(2 * radius + 1);
+      cv::Mat m;
+      cv::morphologyEx(seg.mask, m, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k)));
+      regions = regions_of(m, min_area_px, min_hole_px);
     }
-    if (std::abs(m.area / cad.area - 1.0) <= o.area_tolerance) {
-      whole.push_back(&r);
-      whole_m.push_back(m);
+    whole.clear();
+    whole_m.clear();
+    cut = merged = false;
+    largest = 0;
+    for (const Region& r : regions) {
+      const AreaMoments m = moments_of(r);
+      largest = std::max(largest, m.area);
+      if (r.touches_border) {
+        if (m.area > 0.2 * cad.area) cut = true;
+        continue;
+      }
+      const double ratio = m.area / cad.area;
+      if (std::abs(ratio - 1.0) <= o.area_tolerance) {
+        whole.push_back(&r);
+        whole_m.push_back(m);
+      } else if (ratio > 1.0 && ratio < 4.0) {
+        merged = true;
+      }
     }
+    opening = radius;
+    if (cut || !whole.empty()) break;
   }
-  if (!cut.empty())
+  if (cut)
     throw InputError("image: a part-sized object is cut by the image border; the part must lie wholly in view");
   if (whole.empty())
     throw InputError("image: part not found: no region of area " + fmt(cad.area) + " mm^2 +-" +
-                     fmt(100 * o.area_tolerance) + "% (largest region " + fmt(largest) + " mm^2)");
+                     fmt(100 * o.area_tolerance) + "% (largest region " + fmt(largest) + " mm^2" +
+                     (merged ? ", merged with other objects that an opening of 11 px does not separate" : "") + ")");
   if (whole.size() > 1)
     throw InputError("image: " + std::to_string(whole.size()) + " part-sized objects in view; expected one");
   const Region& region = *whole[0];
   const AreaMoments& seen = whole_m[0];
 
-  // Sub-pixel edge points, back-projected to the table.
-  const std::vector<EdgePoint> edges = edge_points(seg, region, o.edges);
+  // Sub-pixel edge points; their rays met with the top face's plane (and the table's).
+  const std::vector<EdgePoint> ep = edge_points(seg, region, o.edges);
   std::vector<cv::Point2d> px;
-  std::vector<int> loop_of;
-  for (const auto& e : edges) px.push_back(e.px), loop_of.push_back(e.loop);
-  const std::vector<Eigen::Vector2d> pts = back_project(cam, px);
-  if (pts.size() < 20) throw InputError("image: too few edge points on the part (" + std::to_string(pts.size()) + ")");
-
-  // Every coarse candidate refined; distinct converged poses kept.
-  struct Fitted {
-    FitResult fit;
-    double score = 0;
-  };
-  std::vector<Fitted> fits;
-  for (const Eigen::Vector3d& start : coarse_candidates(cad, seen, o.ring)) {
-    Fitted f{fit_pose(part, pts, loop_of, start, o.fit), 0};
-    fits.push_back(std::move(f));
+  EdgeSet edges;
+  for (const auto& e : ep) px.push_back(e.px), edges.loop_of.push_back(e.loop);
+  const std::vector<cv::Point2d> rays = normalised_rays(cam, px);
+  edges.top = intersect_plane(rays, cam.rvec, cam.tvec_mm, t);
+  if (t > 0) edges.foot = intersect_plane(rays, cam.rvec, cam.tvec_mm, 0.0);
+  edges.eye_xy = eye.head<2>();
+  if (edges.top.size() < 20)
+    throw InputError("image: too few edge points on the part (" + std::to_string(edges.top.size()) + ")");
+  if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {
+    // d(point)/d(extrinsics) by central differences of the ray-plane intersection.
+    edges.d_extrinsics.assign(rays.size(), Eigen::Matrix<double, 2, 6>::Zero());
+    for (int k = 0; k < 6; ++k) {
+      const double h = k < 3 ? 1e-6 : 1e-3;
+      cv::Vec3d rp = cam.rvec, rm = cam.rvec, tp = cam.tvec_mm, tm = cam.tvec_mm;
+      if (k < 3) rp[k] += h, rm[k] -= h;
+      else tp[k - 3] += h, tm[k - 3] -= h;
+      const auto a = intersect_plane(rays, rp, tp, t), b = intersect_plane(rays, rm, tm, t);
+      for (size_t i = 0; i < rays.size(); ++i) edges.d_extrinsics[i].col(k) = (a[i] - b[i]) / (2 * h);
+    }
   }
-  // The tolerance for "on the outline" comes from the best fit's noise, floored at 0.3 px.
-  double sigma_best = 1e300;
-  for (const auto& f : fits) sigma_best = std::min(sigma_best, f.fit.sigma_mm);
-  const double tol = std::max(3.0 * sigma_best, 0.3 * gsd);
-  for (auto& f : fits) f.score = inlier_fraction(f.fit.residual_mm, tol);
-  std::sort(fits.begin(), fits.end(), [](const Fitted& a, const Fitted& b) {
-    return a.score != b.score ? a.score > b.score : a.fit.rms_mm < b.fit.rms_mm;
-  });
+
+  // Both faces: the drawing as it is, and turned over (mirrored about the part frame's x axis).
+  const PartIndex index(part);
+  std::vector<Fitted> fits = fit_candidates(index, cad, seen, edges, o, gsd);
+  LocateResult res;
+  res.thickness_mm = t;
   std::vector<const Fitted*> distinct;
   for (const auto& f : fits) {
     bool dup = false;
@@ -121,38 +193,78 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
              std::abs(std::remainder(f.fit.pose.z() - d->fit.pose.z(), 2 * M_PI)) < 0.5 / kDeg;
     if (!dup) distinct.push_back(&f);
   }
-
   const Fitted& best = *distinct[0];
-  LocateResult res;
+  auto& dg = res.diagnostics;
+  dg.bright_part = seg.bright_part;
+  dg.edge_points = static_cast<int>(edges.top.size());
+  dg.mm_per_px = gsd;
+  dg.area_ratio = seen.area / cad.area;
+  dg.sigma_edge_mm = best.fit.sigma_mm;
+  dg.rms_mm = best.fit.rms_mm;
+  dg.iterations = best.fit.iterations;
+  dg.regions = static_cast<int>(regions.size());
+  dg.inlier_fraction = best.fit.inlier_fraction;
+  dg.coverage = best.fit.coverage;
+  dg.correlation_inflation = best.fit.correlation_inflation;
+  dg.opening_px = opening;
   res.pose = Eigen::Vector3d(best.fit.pose.x(), best.fit.pose.y(), best.fit.pose.z() * kDeg);
+  res.score = best.score;
+  const std::string failure = quality_failure(best.fit, o, gsd);
+  if (o.try_mirrored) {
+    const Part flipped_part = mirrored(part);
+    const PartIndex mindex(flipped_part);
+    AreaMoments mcad = cad;
+    mcad.centroid.y() = -mcad.centroid.y();
+    mcad.second(0, 1) = mcad.second(1, 0) = -cad.second(0, 1);
+    const std::vector<Fitted> mf = fit_candidates(mindex, mcad, seen, edges, o, gsd);
+    const FitResult& m = mf[0].fit;
+    dg.mirrored_sigma_mm = m.sigma_mm;
+    dg.mirrored_coverage = m.coverage;
+    const bool m_ok = quality_failure(m, o, gsd).empty();
+    const bool m_better = m.coverage > best.fit.coverage + o.flip_coverage_margin ||
+                          m.sigma_mm < o.flip_sigma_ratio * best.fit.sigma_mm;
+    if (m_ok && (!failure.empty() || m_better)) {
+      res.status = "flipped";
+      res.message = "the part lies upside down: the mirrored outline fits (sigma " + fmt(m.sigma_mm) + " mm, " +
+                    fmt(100 * m.coverage) + "% of the outline) and the drawn one does not (sigma " +
+                    fmt(best.fit.sigma_mm) + " mm, " + fmt(100 * best.fit.coverage) + "%); turn it over";
+      res.pose = Eigen::Vector3d(m.pose.x(), m.pose.y(), m.pose.z() * kDeg);  // of the mirrored drawing
+      throw LocateRefused("image: " + res.message, res);
+    }
+    dg.mirror_symmetric = m_ok && failure.empty();
+  }
+  if (!failure.empty()) {
+    res.status = "refused";
+    res.message = failure;
+    throw LocateRefused("image: no pose: " + failure, res);
+  }
+  for (const Fitted* d : distinct) {
+    if (best.score - d->score > o.ambiguity_margin) continue;
+    if (!quality_failure(d->fit, o, gsd).empty()) continue;
+    res.candidates.push_back({Eigen::Vector3d(d->fit.pose.x(), d->fit.pose.y(), d->fit.pose.z() * kDeg), d->score,
+                              d->fit.rms_mm, d->fit.coverage});
+  }
+  res.ambiguous = res.candidates.size() > 1;
+
   const Eigen::DiagonalMatrix<double, 3> to_deg(1.0, 1.0, kDeg);
-  res.P = to_deg * best.fit.P * to_deg;
+  dg.P_image = to_deg * best.fit.P * to_deg;
+  Eigen::Matrix3d P_cal = Eigen::Matrix3d::Zero();
+  if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {
+    const Eigen::Matrix<double, 3, 6> G = to_deg * best.fit.d_pose_d_extrinsics;
+    P_cal += G * cam.extrinsics_cov * G.transpose();
+  }
   if (o.inflate_by_calibration && cam.rms_px > 0) {
     // The calibration's residual as an error common to every edge point (fully correlated, so
     // it does not average out): a shift of rms_px pixels and the rotation it makes over the
     // part's radius of gyration.
     const double s = cam.rms_px * gsd;
     const double rg = std::sqrt(cad.second.trace());
-    res.P(0, 0) += s * s;
-    res.P(1, 1) += s * s;
-    res.P(2, 2) += std::pow(s / rg * kDeg, 2);
+    P_cal(0, 0) += s * s;
+    P_cal(1, 1) += s * s;
+    P_cal(2, 2) += std::pow(s / rg * kDeg, 2);
   }
-  res.score = best.score;
-  for (const Fitted* d : distinct) {
-    if (d->score < best.score - o.ambiguity_margin) continue;
-    res.candidates.push_back({Eigen::Vector3d(d->fit.pose.x(), d->fit.pose.y(), d->fit.pose.z() * kDeg), d->score,
-                              d->fit.rms_mm});
-  }
-  res.ambiguous = res.candidates.size() > 1;
-  auto& dg = res.diagnostics;
-  dg.bright_part = seg.bright_part;
-  dg.edge_points = static_cast<int>(pts.size());
-  dg.mm_per_px = gsd;
-  dg.area_ratio = seen.area / cad.area;
-  dg.sigma_edge_mm = best.fit.sigma_mm;
-  dg.rms_mm = best.fit.rms_mm;
-  dg.iterations = best.fit.iterations;
-  dg.regions = static_cast<int>(seg.regions.size());
+  dg.P_calibration = P_cal;
+  res.P = dg.P_image + P_cal;
   if (!res.P.allFinite() || !res.pose.allFinite()) throw InputError("image: the pose fit did not converge");
   return res;
 }

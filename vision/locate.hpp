@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "registration/error.hpp"
 #include "registration/geometry.hpp"
 #include "vision/camera_model.hpp"
 #include "vision/edge_points.hpp"
@@ -16,6 +17,7 @@
 namespace sram {
 
 struct LocateOptions {
+  double thickness_mm = 0.0;     // the top face's edge lies this far above the table
   double area_tolerance = 0.1;   // region area within +-10% of the CAD area (after back-projection)
   EdgeOptions edges;
   FitOptions fit;
@@ -24,12 +26,24 @@ struct LocateOptions {
   double ambiguity_margin = 0.01;
   /// Add the calibration's reprojection RMS (camera rms_px) as a systematic error of the pose.
   bool inflate_by_calibration = true;
+  /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
+  bool use_extrinsics_covariance = true;
+  /// Both faces are tried; the mirrored face is "clearly better" when its outline coverage is
+  /// this much higher or its residual sigma below this fraction of the drawn face's.
+  bool try_mirrored = true;
+  double flip_coverage_margin = 0.05;
+  double flip_sigma_ratio = 0.6;
+  // Fit-quality test: a fit beyond these limits is refused, never reported as a pose.
+  double max_sigma_px = 1.0;      // robust residual sigma, in pixels at the part
+  double min_coverage = 0.6;      // fraction of the outline with inlier edge points
+  double min_inlier_fraction = 0.5;
 };
 
 struct LocateCandidate {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x_mm, y_mm, theta_deg
   double score = 0;                                // fraction of edge points on the outline
   double rms_mm = 0;
+  double coverage = 0;                             // fraction of the outline matched
 };
 
 struct LocateDiagnostics {
@@ -38,9 +52,17 @@ struct LocateDiagnostics {
   double mm_per_px = 0;
   double area_ratio = 0;        // seen area / CAD area
   double sigma_edge_mm = 0;     // robust sigma of the residuals
-  double rms_mm = 0;
+  double rms_mm = 0;            // RMS of the inliers' residuals
   int iterations = 0;
   int regions = 0;              // part-polarity regions considered
+  double inlier_fraction = 0;   // edge points kept by the robust fit
+  double coverage = 0;          // fraction of the outline matched by inliers
+  double correlation_inflation = 1;  // sandwich / white-noise variance: the residuals' structure
+  double opening_px = 0;        // radius of the opening that split clutter off the part (0: none)
+  bool mirror_symmetric = false;     // the mirrored outline fits as well (same job either way)
+  double mirrored_sigma_mm = 0, mirrored_coverage = 0;  // the other face's fit
+  Eigen::Matrix3d P_image = Eigen::Matrix3d::Zero();        // P's part from the image fit
+  Eigen::Matrix3d P_calibration = Eigen::Matrix3d::Zero();  // from the camera file (extrinsics, rms)
 };
 
 struct LocateResult {
@@ -50,11 +72,28 @@ struct LocateResult {
   bool ambiguous = false;                          // another distinct pose fits equally well
   std::vector<LocateCandidate> candidates;         // distinct converged poses, best first
   LocateDiagnostics diagnostics;
+  double thickness_mm = 0;
+  /// "ok", "flipped" (the part lies upside down) or "refused" (the fit fails the quality test).
+  std::string status = "ok";
+  std::string message;                             // why, when status is not ok
+  bool flipped() const { return status == "flipped"; }
+};
+
+/// Thrown by locate_part when no pose can be reported: the part is upside down, or the best fit
+/// fails the quality test. Carries the result (status, message, diagnostics, no valid pose).
+class LocateRefused : public InputError {
+ public:
+  LocateRefused(const std::string& what, LocateResult r) : InputError(what), result_(std::move(r)) {}
+  const LocateResult& result() const { return result_; }
+
+ private:
+  LocateResult result_;
 };
 
 /// Throws InputError ("image: ...", "camera: ...", "part: ...") when the image is empty or not
 /// of the camera's size, the camera is inconsistent, the part is not in view, is cut by the
-/// image border, or more than one part-sized object is in view.
+/// image border, or more than one part-sized object is in view; LocateRefused ("image: ...")
+/// when the part lies upside down or the fit fails the quality test.
 LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraModel& cam, const LocateOptions& options = {});
 
 }  // namespace sram

@@ -96,30 +96,107 @@ std::vector<Eigen::Vector3d> coarse_candidates(const AreaMoments& cad, const Are
   return out;
 }
 
-FitResult fit_pose(const Part& part, const std::vector<Eigen::Vector2d>& points, const std::vector<int>& loop_of,
-                   const Eigen::Vector3d& start, const FitOptions& o) {
+Part mirrored(const Part& part) {
+  auto mirror_loop = [](const Loop& loop) {
+    Loop out;
+    for (auto it = loop.rbegin(); it != loop.rend(); ++it) {
+      Primitive p = *it;
+      p.a.y() = -p.a.y();
+      p.b.y() = -p.b.y();
+      p.centre.y() = -p.centre.y();
+      p.start_rad = -p.start_rad;
+      p.sweep_rad = -p.sweep_rad;
+      out.push_back(reversed(p));
+    }
+    return out;
+  };
+  Part m;
+  m.outer = mirror_loop(part.outer);
+  for (const Loop& h : part.holes) m.holes.push_back(mirror_loop(h));
+  return m;
+}
+
+PartIndex::PartIndex(const Part& part) {
+  std::vector<const Loop*> all{&part.outer};
+  for (const Loop& h : part.holes) all.push_back(&h);
+  for (const Loop* l : all) {
+    loops.emplace_back(*l, 0.5);
+    std::vector<double> st;
+    double acc = 0;
+    for (const Primitive& p : *l) st.push_back(acc), acc += length(p);
+    start_mm.push_back(std::move(st));
+    length_mm.push_back(acc);
+    perimeter_mm += acc;
+  }
+}
+
+namespace {
+
+struct Match {
+  ClosestPoint cp;
+  int loop = 0;
+  Vec2 away = Vec2::Zero();  // part frame: away from the material
+};
+
+Match closest_on(const PartIndex& part, const Vec2& q) {
+  Match m;
+  m.cp = part.loops[0].closest_point(q);
+  for (size_t k = 1; k < part.loops.size(); ++k) {
+    ClosestPoint c = part.loops[k].closest_point(q);
+    if (c.distance < m.cp.distance) m.cp = c, m.loop = static_cast<int>(k);
+  }
+  const Vec2 t = tangent_at(part.loops[m.loop].contour()[m.cp.primitive], m.cp.s);
+  m.away = Vec2(t.y(), -t.x());
+  return m;
+}
+
+}  // namespace
+
+FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3d& start, const FitOptions& o) {
   FitResult res;
   res.pose = start;
-  const size_t n = points.size();
+  const size_t n = e.top.size();
   if (n < 6) return res;
-  // Unknowns: the pose and a uniform offset of every edge along the normal (the edge detector's
-  // and the part's own dilation). Left out, a uniform offset would sit in every block of the
-  // covariance as if it were noise although it cancels around the closed outline.
+  if (n >= 8 * 100) {
+    // Converge on every 4th point first: the full set then needs two or three iterations.
+    EdgeSet sub;
+    sub.eye_xy = e.eye_xy;
+    for (size_t i = 0; i < n; i += 4) {
+      sub.top.push_back(e.top[i]);
+      sub.loop_of.push_back(e.loop_of[i]);
+      if (e.foot.size() == n) sub.foot.push_back(e.foot[i]);
+    }
+    res.pose = fit_pose(part, sub, start, o).pose;
+  }
+  const bool two = e.foot.size() == n;
   std::vector<Eigen::RowVector4d> J(n);
-  std::vector<double> r(n), w(n);
+  std::vector<Eigen::Vector2d> nrm(n);
+  std::vector<double> r(n), w(n, 1.0);
+  std::vector<Match> match(n);
+  std::vector<char> in(n, 1);
   double sigma = 0, offset = 0;
+  bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
   auto linearise = [&](const Eigen::Vector3d& pose) {
     const Eigen::Rotation2Dd R(pose.z());
     const Eigen::Vector2d t = pose.head<2>();
     for (size_t i = 0; i < n; ++i) {
-      const Vec2 p = R.inverse() * (points[i] - t);  // point in the part frame
-      Vec2 away;
-      const ClosestPoint cp = closest_on_part(part, p, away);
-      const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // in the table frame
-      // r = n . (q - R c - t) - offset (n . away): point-to-tangent distance, derivative with
-      // the foot point fixed.
-      const double side = cp.normal.dot(away);
-      r[i] = nt.dot(points[i] - c - t) - offset * side;
+      const Vec2 p = R.inverse() * (e.top[i] - t);  // point in the part frame
+      match[i] = closest_on(part, p);
+      const ClosestPoint& cp = match[i].cp;
+      const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
+      const double side = cp.normal.dot(match[i].away);
+      // r = n . (q - R c - t) - offset (n . away): point-to-tangent distance, the foot point fixed.
+      r[i] = nt.dot(e.top[i] - c - t) - offset * side;
+      if (two) {
+        // A wall facing the camera: its foot may be the silhouette (back light). Take the edge
+        // the point fits; the two differ by the wall's parallax, many sigmas away.
+        const Eigen::Vector2d away_t = R * match[i].away;
+        if (away_t.dot(e.eye_xy - (c + t)) > 0) {
+          const double rf = nt.dot(e.foot[i] - c - t) - offset * side;
+          if (std::abs(rf) < std::abs(r[i])) r[i] = rf;
+        }
+      }
+      nrm[i] = nt;
       J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side;
     }
     std::vector<double> a(n);
@@ -127,30 +204,42 @@ FitResult fit_pose(const Part& part, const std::vector<Eigen::Vector2d>& points,
     std::nth_element(a.begin(), a.begin() + n / 2, a.end());
     sigma = std::max(1.4826 * a[n / 2], o.sigma_floor_mm);
     const double k = o.huber_k * sigma;
-    for (size_t i = 0; i < n; ++i) w[i] = std::abs(r[i]) <= k ? 1.0 : k / std::abs(r[i]);
+    for (size_t i = 0; i < n; ++i)
+      w[i] = (hard && !in[i]) ? 0.0 : (std::abs(r[i]) <= k ? 1.0 : k / std::abs(r[i]));
   };
-  for (res.iterations = 0; res.iterations < o.max_iterations; ++res.iterations) {
+  auto iterate = [&](int max_it) {
+    for (int it = 0; it < max_it; ++it, ++res.iterations) {
+      linearise(res.pose);
+      Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d g = Eigen::Vector4d::Zero();
+      for (size_t i = 0; i < n; ++i) {
+        if (w[i] == 0) continue;
+        H += w[i] * J[i].transpose() * J[i];
+        g += w[i] * J[i].transpose() * r[i];
+      }
+      const Eigen::Vector4d d = -H.ldlt().solve(g);
+      if (!d.allFinite()) return false;
+      res.pose += d.head<3>();
+      offset += d(3);
+      res.pose.z() = wrap_pi(res.pose.z());
+      if (d.head<2>().norm() < 1e-6 && std::abs(d.z()) < 1e-8) return true;
+    }
+    return false;
+  };
+  iterate(o.max_iterations);
+  // Stage 2: reject points beyond reject_k robust sigmas (clutter, scratches, burrs), refit.
+  for (int round = 0; round < 2; ++round) {
     linearise(res.pose);
-    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
-    Eigen::Vector4d g = Eigen::Vector4d::Zero();
-    for (size_t i = 0; i < n; ++i) {
-      H += w[i] * J[i].transpose() * J[i];
-      g += w[i] * J[i].transpose() * r[i];
-    }
-    const Eigen::Vector4d d = -H.ldlt().solve(g);
-    if (!d.allFinite()) break;
-    res.pose += d.head<3>();
-    offset += d(3);
-    res.pose.z() = wrap_pi(res.pose.z());
-    if (d.head<2>().norm() < 1e-6 && std::abs(d.z()) < 1e-8) {
-      res.converged = true;
-      break;
-    }
+    const double lim = o.reject_k * sigma;
+    for (size_t i = 0; i < n; ++i) in[i] = std::abs(r[i]) <= lim;
+    hard = true;
+    res.converged = iterate(15);
   }
   linearise(res.pose);
   Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
   double sw = 0, swr2 = 0;
   for (size_t i = 0; i < n; ++i) {
+    if (!in[i]) continue;
     H += w[i] * J[i].transpose() * J[i];
     sw += w[i];
     swr2 += w[i] * r[i] * r[i];
@@ -161,20 +250,50 @@ FitResult fit_pose(const Part& part, const std::vector<Eigen::Vector2d>& points,
   for (size_t i = 0; i < n;) {
     Eigen::Vector4d gb = Eigen::Vector4d::Zero();
     size_t j = i;
-    for (; j < n && j < i + static_cast<size_t>(o.block) && loop_of[j] == loop_of[i]; ++j)
-      gb += w[j] * J[j].transpose() * r[j];
+    for (; j < n && j < i + static_cast<size_t>(o.block) && e.loop_of[j] == e.loop_of[i]; ++j)
+      if (in[j]) gb += w[j] * J[j].transpose() * r[j];
     meat += gb * gb.transpose();
     ++blocks;
     i = j;
   }
   const Eigen::Matrix4d Hi = H.inverse();
-  const Eigen::Matrix4d P4 = Hi * meat * Hi * (blocks > 4 ? static_cast<double>(blocks) / (blocks - 4) : 1.0);
-  res.P = P4.topLeftCorner<3, 3>();
+  const Eigen::Matrix4d P_sandwich = Hi * meat * Hi * (blocks > 4 ? static_cast<double>(blocks) / (blocks - 4) : 1.0);
+  const Eigen::Matrix4d P_white = Hi * (swr2 / std::max(sw - 4, 1.0));
+  // How much the residuals' structure (correlation along the edge, local biases) inflates the
+  // covariance over the white-noise one: the mean variance ratio of pose parameters.
+  const Eigen::Matrix3d Pw3 = P_white.topLeftCorner<3, 3>();
+  res.correlation_inflation = (P_sandwich.topLeftCorner<3, 3>() * Pw3.inverse()).trace() / 3.0;
+  // Never below white noise: a sandwich from few blocks can come out small by chance.
+  res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
+  if (!e.d_extrinsics.empty()) {
+    // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
+    Eigen::Matrix<double, 4, 6> b = Eigen::Matrix<double, 4, 6>::Zero();
+    for (size_t i = 0; i < n; ++i)
+      if (in[i]) b += w[i] * J[i].transpose() * (nrm[i].transpose() * e.d_extrinsics[i]);
+    res.d_pose_d_extrinsics = (-Hi * b).topRows<3>();
+  }
   res.offset_mm = offset;
   res.sigma_mm = sigma;
-  res.rms_mm = std::sqrt(swr2 / std::max(sw, 1e-300));
+  res.rms_mm = std::sqrt(swr2 / std::max(sw, 1.0));
+  res.inlier_fraction = sw / n;
   res.residual_mm.resize(n);
   for (size_t i = 0; i < n; ++i) res.residual_mm[i] = std::abs(r[i]);
+  res.inlier = in;
+  // Outline coverage: pieces of about coverage_bin_mm with at least one inlier on them.
+  int bins_total = 0, bins_hit = 0;
+  for (size_t k = 0; k < part.loops.size(); ++k) {
+    const int nb = std::max(1, static_cast<int>(std::ceil(part.length_mm[k] / o.coverage_bin_mm)));
+    std::vector<char> hit(nb, 0);
+    for (size_t i = 0; i < n; ++i) {
+      if (!in[i] || match[i].loop != static_cast<int>(k)) continue;
+      const ClosestPoint& cp = match[i].cp;
+      const double at = part.start_mm[k][cp.primitive] + cp.s * length(part.loops[k].contour()[cp.primitive]);
+      hit[std::min(nb - 1, static_cast<int>(at / part.length_mm[k] * nb))] = 1;
+    }
+    bins_total += nb;
+    for (char h : hit) bins_hit += h;
+  }
+  res.coverage = static_cast<double>(bins_hit) / bins_total;
   return res;
 }
 

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "registration/cad_model.hpp"
 #include "registration/geometry.hpp"
 
 namespace sram {
@@ -26,29 +27,63 @@ AreaMoments area_moments(const std::vector<Eigen::Vector2d>& outer,
 /// a ring of `ring` angles over 360 deg instead.
 std::vector<Eigen::Vector3d> coarse_candidates(const AreaMoments& cad, const AreaMoments& seen, int ring = 36);
 
+/// The part's loops (outer first, then holes) with fast exact closest points and the arc length
+/// at the start of every primitive (for the outline coverage).
+struct PartIndex {
+  explicit PartIndex(const Part& part);
+  std::vector<CadModel> loops;
+  std::vector<std::vector<double>> start_mm;  // per loop, per primitive
+  std::vector<double> length_mm;              // per loop
+  double perimeter_mm = 0;
+};
+
+/// The part turned over about its part-frame x axis (y -> -y), loops re-oriented so the outer
+/// loop stays counter-clockwise and holes clockwise.
+Part mirrored(const Part& part);
+
 struct FitOptions {
   int max_iterations = 50;
   double huber_k = 1.5;              // Huber threshold in robust sigmas
+  double reject_k = 3.5;             // after the Huber fit, points beyond this many sigmas are outliers
   double sigma_floor_mm = 0.005;     // lower bound of the robust sigma
   int block = 16;                    // consecutive points per block of the covariance
+  double coverage_bin_mm = 2.0;      // outline pieces of this length count as matched or not
+};
+
+/// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of
+/// the part's top face (z = t), `foot[i]` with the table (z = 0; empty for t = 0). Where a wall
+/// faces the camera (the camera centre `eye_xy` lies outside the wall's plane) the silhouette is
+/// the wall's foot in back light, so either may be the seen edge; elsewhere only the top.
+struct EdgeSet {
+  std::vector<Eigen::Vector2d> top, foot;
+  std::vector<int> loop_of;                          // which image contour each point came from
+  Eigen::Vector2d eye_xy = Eigen::Vector2d::Zero();  // camera centre over the table
+  /// d top[i] / d (rvec, tvec) of the camera extrinsics (empty: no calibration covariance).
+  std::vector<Eigen::Matrix<double, 2, 6>> d_extrinsics;
 };
 
 struct FitResult {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x_mm, y_mm, theta_rad
-  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();     // mm^2, mm rad, rad^2
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();     // mm^2, mm rad, rad^2 (image noise and its structure)
+  Eigen::Matrix<double, 3, 6> d_pose_d_extrinsics = Eigen::Matrix<double, 3, 6>::Zero();
   double sigma_mm = 0;                             // robust sigma of the residuals
-  double rms_mm = 0;                               // RMS of the Huber-weighted residuals
+  double rms_mm = 0;                               // RMS of the inliers' residuals
   double offset_mm = 0;                            // uniform outward offset of the seen edges
-  std::vector<double> residual_mm;                 // point-to-curve distance at the end
+  double inlier_fraction = 0;                      // of the edge points
+  double coverage = 0;                             // fraction of the outline with inliers on it
+  double correlation_inflation = 1;                // sandwich / white-noise variance (mean over x, y, theta)
+  std::vector<double> residual_mm;                 // |point-to-curve distance| at the end
+  std::vector<char> inlier;
   int iterations = 0;
   bool converged = false;
 };
 
-/// Fits the part (all loops: outer and holes) to `points` (table frame, mm) from `start`.
-/// `loop_of[i]` and the order of points along each loop define the covariance blocks:
-/// P = H^-1 (sum_b g_b g_b^T) H^-1 with g_b the weighted gradient of block b, which stays
-/// honest when neighbouring edge points share pixels (correlated noise) or a local bias.
-FitResult fit_pose(const Part& part, const std::vector<Eigen::Vector2d>& points, const std::vector<int>& loop_of,
-                   const Eigen::Vector3d& start, const FitOptions& options);
+/// Fits the part (all loops: outer and holes) to the edge points from `start`: Gauss-Newton with
+/// Huber weights, then hard rejection beyond reject_k sigmas and refit on the inliers. Unknowns:
+/// the pose and a uniform outward offset of the seen edges. Covariance: the sandwich
+/// P = H^-1 (sum_b g_b g_b^T) H^-1 over blocks of `block` consecutive points along each loop,
+/// which grows with the residuals' correlation along the edge and with local biases (burrs,
+/// rough cut, shared pixels) where white noise s^2 H^-1 would not; never below s^2 H^-1.
+FitResult fit_pose(const PartIndex& part, const EdgeSet& edges, const Eigen::Vector3d& start, const FitOptions& options);
 
 }  // namespace sram

@@ -116,7 +116,12 @@ void add_camera(CLI::App& cal) {
       const TableExtrinsics e = table_extrinsics(t, a->table, board, a->square, r.K, r.dist);
       cam.rvec = e.rvec;
       cam.tvec_mm = e.tvec_mm;
-      std::printf("table extrinsics from %s: reprojection RMS %.4f px\n", a->table.c_str(), e.rms_px);
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j) cam.extrinsics_cov(i, j) = 0.5 * (e.cov(i, j) + e.cov(j, i));
+      std::printf("table extrinsics from %s: reprojection RMS %.4f px, 1-sigma rvec %.2e %.2e %.2e rad, "
+                  "tvec %.4f %.4f %.4f mm\n",
+                  a->table.c_str(), e.rms_px, std::sqrt(e.cov(0, 0)), std::sqrt(e.cov(1, 1)), std::sqrt(e.cov(2, 2)),
+                  std::sqrt(e.cov(3, 3)), std::sqrt(e.cov(4, 4)), std::sqrt(e.cov(5, 5)));
     } else {
       // The file format needs a table; without --table the first view's board stands for it.
       cam.rvec = r.rvecs[0];

@@ -1,5 +1,7 @@
-// sram locate IMAGE --part PART.dxf --camera CAMERA.yaml [--out FILE]: marker-free pose of the
-// part from one camera image (vision/locate.hpp), printed as JSON in mm and deg.
+// sram locate IMAGE --part PART.dxf --camera CAMERA.yaml [--thickness MM] [--out FILE]: marker-free
+// pose of the part from one camera image (vision/locate.hpp), printed as JSON in mm and deg. An
+// upside-down part or a fit that fails the quality test prints the JSON with "pose": null and the
+// reason, and exits non-zero.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,6 +22,7 @@ void add_locate_command(CLI::App& app) {
   struct Args {
     std::string image, part, camera, out;
     int index = -1;
+    double thickness = 0;
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("locate", "Pose of the part on the table from one camera image (no markers)");
@@ -27,6 +30,9 @@ void add_locate_command(CLI::App& app) {
   cmd->add_option("--part", args->part, "DXF drawing of the part")->required();
   cmd->add_option("--part-index", args->index, "Which part of the drawing (0 = largest; default the largest)");
   cmd->add_option("--camera", args->camera, "CAMERA.yaml (intrinsics and table_extrinsics)")->required();
+  cmd->add_option("--thickness", args->thickness,
+                  "Part thickness in mm: the visible top-face edge lies this far above the table (default 0)")
+      ->check(CLI::Range(0.0, 200.0));
   cmd->add_option("--out", args->out, "Write the JSON here instead of printing it");
   cmd->callback([args] {
     const CameraModel cam = read_camera_yaml(args->camera);
@@ -35,33 +41,68 @@ void add_locate_command(CLI::App& app) {
     if (!std::filesystem::is_regular_file(args->image)) throw InputError(located(args->image, 0, "no such file"));
     const cv::Mat image = cv::imread(args->image, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
     if (image.empty()) throw InputError(located(args->image, 0, "cannot read image (missing file or not an image)"));
+    LocateOptions opt;
+    opt.thickness_mm = args->thickness;
     LocateResult r;
-    try {
-      r = locate_part(image, part, cam);
-    } catch (const InputError& e) {
+    std::string refusal;
+    auto name_file = [&](const std::string& what) {
       // The library says "image: ..." / "camera: ..."; name the files.
-      const std::string what = e.what();
       const std::string file = what.rfind("camera:", 0) == 0 ? args->camera : what.rfind("part:", 0) == 0 ? args->part : args->image;
-      throw InputError(file + ": " + what.substr(what.find(':') + 2));
+      return file + ": " + what.substr(what.find(':') + 2);
+    };
+    try {
+      r = locate_part(image, part, cam, opt);
+    } catch (const LocateRefused& e) {
+      r = e.result();
+      refusal = name_file(e.what());
+    } catch (const InputError& e) {
+      throw InputError(name_file(e.what()));
     }
     auto vec3 = [](const Eigen::Vector3d& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
+    auto mat3 = [](const Eigen::Matrix3d& m) {
+      nlohmann::json a = nlohmann::json::array();
+      for (int i = 0; i < 3; ++i) a.push_back({m(i, 0), m(i, 1), m(i, 2)});
+      return a;
+    };
+    const bool ok = refusal.empty();
     nlohmann::json j;
-    j["pose"] = vec3(r.pose);
-    j["P"] = nlohmann::json::array();
-    for (int i = 0; i < 3; ++i) j["P"].push_back({r.P(i, 0), r.P(i, 1), r.P(i, 2)});
-    j["sigma"] = {std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2))};
+    j["status"] = r.status;
+    j["flipped"] = r.flipped();
+    j["message"] = r.message;
+    j["thickness_mm"] = r.thickness_mm;
+    j["pose"] = ok ? vec3(r.pose) : nlohmann::json(nullptr);
+    j["P"] = ok ? mat3(r.P) : nlohmann::json(nullptr);
+    j["sigma"] = ok ? nlohmann::json{std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2))}
+                    : nlohmann::json(nullptr);
+    if (r.flipped()) j["mirrored_pose"] = vec3(r.pose);
     j["score"] = r.score;
     j["ambiguous"] = r.ambiguous;
     j["candidates"] = nlohmann::json::array();
-    for (const auto& c : r.candidates) j["candidates"].push_back({{"pose", vec3(c.pose)}, {"score", c.score}, {"rms_mm", c.rms_mm}});
+    for (const auto& c : r.candidates)
+      j["candidates"].push_back({{"pose", vec3(c.pose)}, {"score", c.score}, {"rms_mm", c.rms_mm}, {"coverage", c.coverage}});
     const auto& d = r.diagnostics;
-    j["diagnostics"] = {{"bright_part", d.bright_part},   {"edge_points", d.edge_points},
-                        {"mm_per_px", d.mm_per_px},       {"area_ratio", d.area_ratio},
-                        {"sigma_edge_mm", d.sigma_edge_mm}, {"rms_mm", d.rms_mm},
-                        {"iterations", d.iterations},     {"regions", d.regions}};
+    j["diagnostics"] = {{"bright_part", d.bright_part},
+                        {"edge_points", d.edge_points},
+                        {"mm_per_px", d.mm_per_px},
+                        {"area_ratio", d.area_ratio},
+                        {"sigma_edge_mm", d.sigma_edge_mm},
+                        {"rms_mm", d.rms_mm},
+                        {"iterations", d.iterations},
+                        {"regions", d.regions},
+                        {"inlier_fraction", d.inlier_fraction},
+                        {"coverage", d.coverage},
+                        {"correlation_inflation", d.correlation_inflation},
+                        {"opening_px", d.opening_px},
+                        {"mirror_symmetric", d.mirror_symmetric},
+                        {"mirrored_sigma_mm", d.mirrored_sigma_mm},
+                        {"mirrored_coverage", d.mirrored_coverage},
+                        {"P_image", mat3(d.P_image)},
+                        {"P_calibration", mat3(d.P_calibration)}};
     j["units"] = {{"pose", "x_mm, y_mm, theta_deg: part frame in the table frame"}, {"P", "mm^2, mm deg, deg^2"}};
     j["warnings"] = warnings;
     emit_json(j, args->out, warnings);
+    // No pose to act on: the JSON is out (for the operator app), the exit code says so.
+    if (!ok) throw InputError(refusal);
   });
 }
 

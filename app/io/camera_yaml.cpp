@@ -86,6 +86,13 @@ CameraModel parse_camera_yaml(const std::string& text, const std::string& where)
   const auto tv = rd.numbers(rd.need(ext, "tvec_mm", "table_extrinsics.tvec_mm"), "table_extrinsics.tvec_mm", 3);
   cam.rvec = cv::Vec3d(rv[0], rv[1], rv[2]);
   cam.tvec_mm = cv::Vec3d(tv[0], tv[1], tv[2]);
+  if (const YAML::Node cv = ext["covariance"]) {
+    const auto c = rd.numbers(cv, "table_extrinsics.covariance", 36);
+    for (int i = 0; i < 36; ++i) cam.extrinsics_cov(i / 6, i % 6) = c[i];
+    for (int i = 0; i < 6; ++i)
+      if (!(cam.extrinsics_cov(i, i) > 0.0))
+        rd.fail(cv, "table_extrinsics.covariance", "diagonal entries must be > 0");
+  }
   if (root["rms_reprojection_error_px"]) {
     cam.rms_px = rd.number(root["rms_reprojection_error_px"], "rms_reprojection_error_px");
     if (cam.rms_px < 0) rd.fail(root["rms_reprojection_error_px"], "rms_reprojection_error_px", "must be >= 0");
@@ -138,6 +145,11 @@ std::string camera_yaml_text(const CameraModel& cam) {
   out << YAML::Key << "table_extrinsics" << YAML::Value << YAML::BeginMap;
   vec("rvec", cam.rvec.val);
   vec("tvec_mm", cam.tvec_mm.val);
+  if (cam.has_extrinsics_cov()) {
+    out << YAML::Key << "covariance" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (int i = 0; i < 36; ++i) out << cam.extrinsics_cov(i / 6, i % 6);
+    out << YAML::EndSeq;
+  }
   out << YAML::EndMap;
   out << YAML::Key << "rms_reprojection_error_px" << YAML::Value << cam.rms_px;
   if (!cam.per_view_error_px.empty()) {

@@ -1,7 +1,9 @@
 // CAMERA.yaml: ROS camera_info layout (image_width, image_height, camera_name, camera_matrix,
 // distortion_model: plumb_bob, distortion_coefficients, ...) plus
 // table_extrinsics {rvec: [3], tvec_mm: [3]} (X_cam = R(rvec) X_table + tvec, OpenCV's solvePnP),
-// rms_reprojection_error_px and per_view_error_px {names, errors}.
+// rms_reprojection_error_px and per_view_error_px {names, errors}. Optional
+// table_extrinsics.covariance: 36 numbers, the row-major 6x6 covariance of (rvec rad, tvec mm)
+// that `sram calibrate camera --table` writes (from the PnP Jacobian and residual).
 #pragma once
 
 #include <string>

@@ -170,6 +170,7 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "part" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "dxf" << YAML::Value << s.part_dxf;
   if (s.part_index >= 0) e << YAML::Key << "index" << YAML::Value << s.part_index;
+  if (s.part_thickness_mm > 0) e << YAML::Key << "thickness_mm" << YAML::Value << s.part_thickness_mm;
   e << YAML::Key << "nominal_pose" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x_mm"
     << YAML::Value << s.nominal_pose[0] << YAML::Key << "y_mm" << YAML::Value << s.nominal_pose[1] << YAML::Key
     << "theta_deg" << YAML::Value << s.nominal_pose[2] << YAML::EndMap;
@@ -257,6 +258,7 @@ Scenario load_scenario(const std::string& yaml_path, const std::vector<std::stri
     s.part_dxf = fs::path(dxf).is_absolute() ? dxf : (dir / dxf).lexically_normal().string();
   }
   s.part_index = static_cast<int>(r.number("part.index", -1, -1, 1e6));
+  s.part_thickness_mm = r.number("part.thickness_mm", 0, 0, 200);
   if (r.has("part.nominal_pose")) {
     const YAML::Node pose = find(root, "part.nominal_pose");
     if (!pose.IsMap()) r.fail(pose, "key 'part.nominal_pose' must be a map {x_mm, y_mm, theta_deg}");

@@ -18,6 +18,7 @@ struct Scenario {
   // part
   std::string part_dxf;                // absolute or relative to the YAML's folder (resolved)
   int part_index = -1;                 // -1: the largest part of the drawing
+  double part_thickness_mm = 0;        // sheet thickness: the camera sees the top face's edge this high
   std::array<double, 3> nominal_pose{0, 0, 0};  // x_mm, y_mm, theta_deg
 
   std::array<double, 4> truth_rho{2, 1, 4, -2};   // dx mm, dy mm, theta deg, dr mm

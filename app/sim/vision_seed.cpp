@@ -7,6 +7,7 @@
 #include "registration/error.hpp"
 #include "vision/locate.hpp"
 #include "vision/render.hpp"
+#include "vision/render_scene.hpp"
 
 namespace sram::app {
 
@@ -25,7 +26,8 @@ Eigen::Vector3d true_table_pose(const Scenario& s, const Vec4& rho_true) {
   return {t.x(), t.y(), s.nominal_pose[2] + rho_true[kTheta] * 180.0 / M_PI};
 }
 
-VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, const Eigen::Matrix3d& P_table) {
+VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, const Eigen::Matrix3d& P_table,
+                          bool camera_has_covariance) {
   const double theta_n = s.nominal_pose[2] * M_PI / 180.0;
   const Mat2 Rt = Eigen::Rotation2Dd(theta_n).toRotationMatrix().transpose();
   const Vec2 d = Rt * (pose_table.head<2>() - Vec2(s.nominal_pose[0], s.nominal_pose[1]));
@@ -33,10 +35,13 @@ VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, 
   Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
   J.topLeftCorner<2, 2>() = Rt;
   Eigen::Matrix3d P = J * P_table * J.transpose();  // nominal frame, mm / deg
-  P += Eigen::Vector3d(s.camera_extrinsics_sigma_mm * s.camera_extrinsics_sigma_mm,
-                       s.camera_extrinsics_sigma_mm * s.camera_extrinsics_sigma_mm,
-                       s.camera_extrinsics_sigma_deg * s.camera_extrinsics_sigma_deg)
-           .asDiagonal();
+  // The camera-to-table uncertainty: already in P_table when the camera file has the table
+  // calibration's covariance (locate propagates it); otherwise the scenario's fixed fallback.
+  if (!camera_has_covariance)
+    P += Eigen::Vector3d(s.camera_extrinsics_sigma_mm * s.camera_extrinsics_sigma_mm,
+                         s.camera_extrinsics_sigma_mm * s.camera_extrinsics_sigma_mm,
+                         s.camera_extrinsics_sigma_deg * s.camera_extrinsics_sigma_deg)
+             .asDiagonal();
   const double deg = M_PI / 180.0;
   VisionSeed seed;
   seed.rho0 = Vec4(d.x(), d.y(), dtheta_deg * deg, 0.0);
@@ -50,13 +55,30 @@ VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, 
 void seed_from_vision(SimulationSetup& setup) {
   const Scenario& s = setup.scenario;
   const CameraModel cam = scenario_camera(s, setup.part);
-  RenderOptions render;
-  render.seed = s.seed;
-  const cv::Mat image = render_part(setup.part, true_table_pose(s, setup.rho_true), cam, render);
-  const LocateResult located = locate_part(image, setup.part, cam);
-  if (located.ambiguous)
-    throw InputError(located_message(s.path, located));
-  const VisionSeed seed = seed_from_pose(s, located.pose, located.P);
+  cv::Mat image;
+  const Eigen::Vector3d truth = true_table_pose(s, setup.rho_true);
+  if (s.part_thickness_mm > 0) {
+    // A thick part: the realistic renderer draws its walls (front light, no clutter).
+    SceneOptions scene;
+    scene.thickness_mm = s.part_thickness_mm;
+    scene.clutter = scene.touching = 0;
+    scene.seed = s.seed;
+    image = render_scene(setup.part, truth, cam, scene);
+  } else {
+    RenderOptions render;
+    render.seed = s.seed;
+    image = render_part(setup.part, truth, cam, render);
+  }
+  LocateOptions opt;
+  opt.thickness_mm = s.part_thickness_mm;
+  LocateResult found;
+  try {
+    found = locate_part(image, setup.part, cam, opt);
+  } catch (const InputError& e) {
+    throw InputError(located(s.path, 0, std::string("prior.source vision: ") + e.what()));
+  }
+  if (found.ambiguous) throw InputError(located_message(s.path, found));
+  const VisionSeed seed = seed_from_pose(s, found.pose, found.P, cam.has_extrinsics_cov());
   setup.rho_seed = seed.rho0;
   setup.P_seed = seed.P0;
 }

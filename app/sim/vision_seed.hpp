@@ -21,10 +21,12 @@ struct VisionSeed {
 };
 
 /// rho0 and P0 from a located pose of the part frame on the table (x_mm, y_mm, theta_deg) and its
-/// covariance (mm, deg): rho0 = (R_nom^T (t - t_nom), theta - theta_nom, 0), P0 rotated alike plus
-/// the camera-to-robot registration uncertainty (camera.extrinsics_sigma_*), with the tool-radius
-/// prior tool.radius_tolerance_mm^2 for dr.
-VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, const Eigen::Matrix3d& P_table);
+/// covariance (mm, deg): rho0 = (R_nom^T (t - t_nom), theta - theta_nom, 0), P0 rotated alike, with
+/// the tool-radius prior tool.radius_tolerance_mm^2 for dr. The camera-to-table uncertainty is in
+/// P_table when the camera file has the table calibration's covariance (camera_has_covariance);
+/// otherwise the scenario's fixed camera.extrinsics_sigma_mm / _deg are added (the fallback).
+VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, const Eigen::Matrix3d& P_table,
+                          bool camera_has_covariance = false);
 
 /// The true part frame on the table for rho_true (rad inside): x_mm, y_mm, theta_deg.
 Eigen::Vector3d true_table_pose(const Scenario& s, const Vec4& rho_true);

@@ -1,0 +1,115 @@
+// The field check shared by the development and held-out tests: random scenes (pose, light,
+// thickness 1-6 mm, clutter touching the part, some parts upside down) located and scored.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <chrono>
+#include <cstdlib>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <string>
+
+#include "registration/error.hpp"
+#include "vision/locate.hpp"
+#include "vision/render_scene.hpp"
+
+namespace sram::testparts {
+
+struct FieldStats {
+  int n = 0, located = 0, refused = 0, flipped_expected = 0, flipped_detected = 0, wrong = 0;
+  double max_xy = 0, max_th = 0, nees_sum = 0, max_resid_ratio = 0, sum_resid_ratio = 0;
+  std::map<std::string, int> causes;
+};
+
+// One random scene: pose, light, thickness 1-6 mm, clutter; some upside down.
+inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng, unsigned seed, double flip_share,
+             FieldStats& st, bool dump = false, bool asymmetric = true) {
+  std::uniform_real_distribution<double> u01(0, 1);
+  const auto [lo, hi] = bounding_box(part.outer);
+  const Vec2 mid = (lo + hi) / 2;
+  const double reach = 0.5 * (hi - lo).norm();
+  // The part's middle lands where the whole part stays in view (20 px margin).
+  const Vec2 centre = back_project(cam, cv::Point2d(cam.width / 2.0, cam.height / 2.0));
+  const double gsd = mm_per_px(cam, centre);
+  const double ax = std::max(0.0, cam.width / 2.0 * gsd - reach - 20 * gsd - 8);
+  const double ay = std::max(0.0, cam.height / 2.0 * gsd - reach - 20 * gsd - 8);
+  const double th = 360 * u01(rng) - 180;
+  const Vec2 at = centre + Vec2(ax * (2 * u01(rng) - 1), ay * (2 * u01(rng) - 1)) -
+                  Eigen::Rotation2Dd(th * M_PI / 180) * mid;
+  const Eigen::Vector3d truth(at.x(), at.y(), th);
+  SceneOptions so;
+  so.light = u01(rng) < 0.5 ? SceneOptions::Light::Front : SceneOptions::Light::Back;
+  so.thickness_mm = 1 + 5 * u01(rng);
+  so.upside_down = u01(rng) < flip_share;
+  so.seed = seed;
+  SceneTruth tr;
+  const auto t0 = std::chrono::steady_clock::now();
+  const cv::Mat img = render_scene(part, truth, cam, so, &tr);
+  const auto t1 = std::chrono::steady_clock::now();
+  if (std::getenv("SRAM_TIMING")) std::printf("render %.1f ms\n", std::chrono::duration<double, std::milli>(t1 - t0).count());
+  if (dump) cv::imwrite("/tmp/vis/scene_" + std::to_string(seed) + ".png", img);
+  LocateOptions lo_opt;
+  lo_opt.thickness_mm = so.thickness_mm;
+  ++st.n;
+  st.flipped_expected += so.upside_down && asymmetric;
+  try {
+    const LocateResult r = locate_part(img, part, cam, lo_opt);
+    if (std::getenv("SRAM_TIMING"))
+      std::printf("locate %.1f ms\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
+    Eigen::Vector3d e = r.pose - truth;
+    e.z() = std::remainder(e.z(), 360.0);
+    if (so.upside_down && (asymmetric || !r.diagnostics.mirror_symmetric)) {
+      ++st.wrong;
+      ADD_FAILURE() << "upside-down part located as a pose, seed " << seed;
+      return;
+    }
+    if (so.upside_down) return;  // a mirror-symmetric part: the same job either way
+    ++st.located;
+    st.max_xy = std::max(st.max_xy, e.head<2>().norm());
+    st.max_th = std::max(st.max_th, std::abs(e.z()));
+    st.nees_sum += e.dot(r.P.ldlt().solve(e));
+    const double ratio = r.diagnostics.rms_mm / std::max(tr.edge_sigma_mm, 1e-9);
+    st.max_resid_ratio = std::max(st.max_resid_ratio, ratio);
+    st.sum_resid_ratio += ratio;
+    if (e.head<2>().norm() > 0.1 || std::abs(e.z()) > 0.05) {
+      ++st.wrong;
+      ADD_FAILURE() << "confident wrong pose, seed " << seed << " error " << e.transpose() << " light "
+                    << (so.light == SceneOptions::Light::Back ? "back" : "front") << " t " << so.thickness_mm;
+    }
+  } catch (const LocateRefused& ex) {
+    if (ex.result().flipped() && so.upside_down) {
+      ++st.flipped_detected;
+      return;
+    }
+    ++st.refused;
+    ++st.causes[ex.result().status + ": " + std::string(ex.what()).substr(0, 60)];
+  } catch (const InputError& ex) {
+    ++st.refused;
+    ++st.causes[std::string(ex.what()).substr(0, 70)];
+  }
+}
+
+
+inline double nees_lo(int n) {  // 95% interval of the mean of n 3-dof NEES (Wilson-Hilferty)
+  const double k = 3.0 * n, z = -1.959964;
+  return k * std::pow(1 - 2 / (9 * k) + z * std::sqrt(2 / (9 * k)), 3) / n;
+}
+inline double nees_hi(int n) {
+  const double k = 3.0 * n, z = 1.959964;
+  return k * std::pow(1 - 2 / (9 * k) + z * std::sqrt(2 / (9 * k)), 3) / n;
+}
+
+inline void print(const char* name, const FieldStats& st) {
+  std::printf("%s: %d scenes, %d located, %d refused, upside down %d detected of %d (asymmetric), %d wrong; "
+              "max error %.4f mm %.4f deg; mean NEES %.2f (95%% %.2f..%.2f); fit rms / edge noise mean %.2f max %.2f\n",
+              name, st.n, st.located, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
+              st.max_th, st.nees_sum / std::max(st.located, 1), nees_lo(std::max(st.located, 1)),
+              nees_hi(std::max(st.located, 1)), st.sum_resid_ratio / std::max(st.located, 1), st.max_resid_ratio);
+  for (const auto& [c, k] : st.causes) std::printf("  %3d  %s\n", k, c.c_str());
+}
+
+}  // namespace sram::testparts
