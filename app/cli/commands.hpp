@@ -15,5 +15,6 @@ void add_calibrate_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_serve_command(CLI::App& app);
+void add_run_command(CLI::App& app);
 
 }  // namespace sram::app

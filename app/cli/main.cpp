@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   sram::app::add_evaluate_command(app);
   sram::app::add_compare_command(app);
   sram::app::add_serve_command(app);
+  sram::app::add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
