@@ -138,6 +138,7 @@ void JobRunner::Impl::open_devices(std::unique_lock<std::mutex>& lock) {
 }
 
 void JobRunner::Impl::build_runtime() {
+  runtime.reset();  // first: a stopped runtime may still flush into the recording it was given
   const Scenario& s = setup->scenario;
   setup->rho_seed = rho_seed;
   setup->P_seed = P_seed;
@@ -324,7 +325,9 @@ void JobRunner::Impl::tick(std::unique_lock<std::mutex>& lock) {
       break;
   }
   const PackmlState after = sm.state();
+  const bool was_done = done;
   done = ran && (is_done_state(after) || after == PackmlState::Stopped);
+  if (done != was_done) changed.notify_all();
 }
 
 void JobRunner::Impl::loop() {

@@ -99,11 +99,13 @@ void expect_complete_recording(const Cell& c, double fault_job_t_s) {
   EXPECT_GT(cycles, 1000u);
   EXPECT_EQ(s["recording"]["record_drops"].get<uint64_t>(), 0u);
   EXPECT_EQ(s["recording"]["observation_drops"].get<uint64_t>(), 0u);
-  EXPECT_EQ(s["recording"]["rows"].get<uint64_t>(), cycles);
-  EXPECT_EQ(data_rows(c.out + "/dataset/ft0/data.csv"), cycles);
-  EXPECT_EQ(data_rows(c.out + "/dataset/robot0/data.csv"), cycles);
+  const uint64_t rows = s["recording"]["rows"].get<uint64_t>();
+  EXPECT_NEAR(static_cast<double>(rows), static_cast<double>(cycles), 1.0);  // the first cycle commands only
+  EXPECT_EQ(s["recording"]["records_written"].get<uint64_t>(), rows);
+  EXPECT_EQ(data_rows(c.out + "/dataset/ft0/data.csv"), rows);
+  EXPECT_EQ(data_rows(c.out + "/dataset/robot0/data.csv"), rows);
   const std::vector<double> t = path_times_s(c.out);
-  ASSERT_EQ(t.size(), cycles);
+  ASSERT_EQ(t.size(), rows);
   size_t k = 0;
   for (; k < t.size() && t[k] <= fault_job_t_s + 1e-9; ++k)
     ASSERT_NEAR(t[k], t[0] + k * 1e-3, 1e-6) << "row " << k << " of the path stream";
