@@ -18,7 +18,8 @@ namespace detail {
 
 inline std::string plain(double v) {
   std::ostringstream s;
-  s << v;  // shortest readable form: 1, 0.5, 1e-09
+  s.precision(15);  // 1, 0.5, 4294967295, 1e-09
+  s << v;
   return s.str();
 }
 
