@@ -79,21 +79,24 @@ find_package(Threads REQUIRED)
 sram_library(sram_control control sram_registration sram_contact Threads::Threads)
 sram_library(sram_calib calib ${OpenCV_LIBS})
 sram_library(sram_vision vision sram_registration sram_calib ${OpenCV_LIBS})
-if(SRAM_FUZZ)
-  add_subdirectory(tests/fuzz)
-  return()
-endif()
-
 # Device drivers and their simulated peers (contact/devices, control/devices, vision/devices).
-target_link_libraries(sram_contact PUBLIC Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
+# PRIVATE: only the driver sources need these headers, so the compile flags of everything that
+# uses sram_contact / sram_control / sram_vision stay as they were (and ccache stays warm).
+target_link_libraries(sram_contact PRIVATE Threads::Threads PkgConfig::LIBXML2 PkgConfig::HTTPLIB)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/control/devices)
 protobuf_generate(TARGET sram_control LANGUAGE cpp
   PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices/egm.proto
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/control/devices
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)  # -> generated/control/devices/egm.pb.*
 target_include_directories(sram_control PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(sram_control PUBLIC Threads::Threads protobuf::libprotobuf)
-target_link_libraries(sram_vision PUBLIC Threads::Threads PkgConfig::ARAVIS)
+target_link_libraries(sram_control PRIVATE Threads::Threads protobuf::libprotobuf)
+target_link_libraries(sram_vision PRIVATE Threads::Threads PkgConfig::ARAVIS)
+
+if(SRAM_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 
 # The command-line program: all app/ sources but main.cpp also form a library, so that the
 # end-to-end tests can drive the same code without spawning processes.
@@ -104,13 +107,10 @@ add_library(sram_app STATIC ${app_srcs})
 target_include_directories(sram_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sram_app PUBLIC sram_registration sram_contact sram_control sram_vision sram_calib
   yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT ${OpenCV_LIBS} sram_pcl)
-# The operator web app (app/web/ and `sram serve`) in a library of its own, so that only it sees
-# cpp-httplib (Debian's shared build and its compile definitions), SQLite and libsodium. It reads
-# its assets from app/web at run time (README, section "Operator web app").
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The operator web app (app/web/ and `sram serve`) in a library of its own, with SQLite and
+# libsodium. It reads its assets from app/web at run time (README, section "Operator web app").
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_package(SQLite3 REQUIRED)
-find_package(Threads REQUIRED)
 file(GLOB web_srcs CONFIGURE_DEPENDS app/web/*.cpp)
 add_library(sram_web STATIC ${web_srcs} app/cli/cmd_serve.cpp)
 target_link_libraries(sram_web PUBLIC sram_app Threads::Threads PRIVATE PkgConfig::HTTPLIB PkgConfig::SODIUM SQLite::SQLite3)
@@ -128,7 +128,7 @@ set(test_libs_control sram_control)
 set(test_libs_calib sram_calib)
 set(test_libs_vision sram_vision)
 set(test_libs_app sram_app)
-set(test_libs_devices sram_contact sram_control sram_vision)
+set(test_libs_devices sram_contact sram_control sram_vision PkgConfig::ARAVIS Threads::Threads)
 # The tests that start threads, per suite (a gtest filter): the ThreadSanitizer build
 # (SRAM_SANITIZE=thread) builds only these suites and labels these tests `threads`
 # (tests/sanitize.sh runs ctest -L threads). A new threaded suite adds its line here.
@@ -137,6 +137,8 @@ set(threads_filter_control "SpscQueue*:LatestValue*:Realtime*:Lockstep*:ControlC
 foreach(s runtime cell devices web server)
   set(threads_filter_${s} "*")
 endforeach()
+# Aravis and GLib run their own threads without TSan instrumentation: the camera tests stay out.
+set(threads_filter_devices "NetFt*:Egm*")
 foreach(suite registration contact control calib vision app devices)
   file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
   if(SRAM_SANITIZE STREQUAL "thread" AND NOT DEFINED threads_filter_${suite})

@@ -189,6 +189,7 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "part" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "dxf" << YAML::Value << s.part_dxf;
   if (s.part_index >= 0) e << YAML::Key << "index" << YAML::Value << s.part_index;
+  if (s.part_thickness_mm > 0) e << YAML::Key << "thickness_mm" << YAML::Value << s.part_thickness_mm;
   e << YAML::Key << "nominal_pose" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x_mm"
     << YAML::Value << s.nominal_pose[0] << YAML::Key << "y_mm" << YAML::Value << s.nominal_pose[1] << YAML::Key
     << "theta_deg" << YAML::Value << s.nominal_pose[2] << YAML::EndMap;
@@ -224,7 +225,8 @@ std::string scenario_yaml(const Scenario& s) {
     << YAML::Value << s.contact_model << YAML::Key << "window_observations" << YAML::Value << s.window_observations
     << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
     << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
-    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::EndMap;
+    << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::Key << "robust_loss" << YAML::Value
+    << s.robust_loss << YAML::Key << "robust_k" << YAML::Value << s.robust_k << YAML::EndMap;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
   if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
   e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
@@ -290,6 +292,7 @@ Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
     s.part_dxf = fs::path(dxf).is_absolute() ? dxf : (dir / dxf).lexically_normal().string();
   }
   s.part_index = static_cast<int>(r.number("part.index", -1, -1, 1e6));
+  s.part_thickness_mm = r.number("part.thickness_mm", 0, 0, 200);
   if (r.has("part.nominal_pose")) {
     const YAML::Node pose = find(root, "part.nominal_pose");
     if (!pose.IsMap()) r.fail(pose, "key 'part.nominal_pose' must be a map {x_mm, y_mm, theta_deg}");
@@ -335,6 +338,8 @@ Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
   s.compliance_rel_sigma = r.number("sram.compliance_rel_sigma", s.compliance_rel_sigma, -1, 10);
   s.filter_cutoff_hz = r.number("sram.filter_cutoff_hz", s.filter_cutoff_hz, 0, 1e4, true);
   s.contact_threshold_N = r.number("sram.contact_threshold_N", s.contact_threshold_N, 0, 1e4, true);
+  s.robust_loss = r.text("sram.robust_loss", s.robust_loss, {"none", "huber", "cauchy", "geman_mcclure"});
+  s.robust_k = r.number("sram.robust_k", s.robust_k, 0, 100, true);
 
   if (r.has("camera.file")) {
     const std::string cam = r.text("camera.file", "");
@@ -409,6 +414,8 @@ RegistrationConfig registration_config(const Scenario& s) {
   c.S = Vec2(s.S_sigma_mm[0] * s.S_sigma_mm[0], s.S_sigma_mm[1] * s.S_sigma_mm[1]).asDiagonal();
   // The assumed stiffness is k (1 + e), so the true compliance is (1 + e) times the assumed one:
   // |e| is the relative 1-sigma consider uncertainty of the compliance unless given explicitly.
+  c.robust.kind = robust_kind_from_string(s.robust_loss, s.path);
+  c.robust.k = s.robust_k;
   c.stiffness_rel_sigma = s.compliance_rel_sigma >= 0 ? s.compliance_rel_sigma : std::abs(s.tool_stiffness_error);
   return c;
 }

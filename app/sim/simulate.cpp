@@ -10,6 +10,13 @@
 
 namespace sram::app {
 
+std::vector<UnreachedStretch> unreached_edges(const SimulationSetup& setup) {
+  // The path was planned at this offset: every lap sample lies at it from the outline.
+  for (const PathSample& p : setup.path)
+    if (!p.lead_in) return offset_path(setup.part.outer, setup.nominal->closest_point(p.p).distance).unreached;
+  return {};
+}
+
 SimulationReport simulate(const Scenario& s, const Part& part, bool show_progress) {
   SimulationReport r;
   r.setup = prepare_simulation(s, part);
@@ -25,6 +32,8 @@ SimulationReport simulate(const Scenario& s, const Part& part, bool show_progres
     r.setup.rho_seed = rho_seed;
     r.setup.P_seed = P_seed;
   }
+  r.unreached = unreached_edges(r.setup);
+  for (const UnreachedStretch& u : r.unreached) r.warnings.push_back(describe(u, s.tool_diameter_mm));
   int last_percent = -1;
   auto progress = [&](const char* which, double f) {
     const int percent = static_cast<int>(f * 100.0);
@@ -81,6 +90,12 @@ nlohmann::json summary_json(const SimulationReport& r) {
   j["observations"] = r.sram.observations;
   if (r.probed) j["compliance_probe"] = probe_json(r.probe);
   j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
+  j["warnings"] = r.warnings;
+  j["unreachable"] = json::array();
+  for (const UnreachedStretch& u : r.unreached)
+    j["unreachable"].push_back({{"dxf_line", u.dxf_line}, {"primitive", u.primitive}, {"from_mm", u.from_mm},
+                                {"to_mm", u.to_mm}, {"from_xy_mm", {u.from.x(), u.from.y()}},
+                                {"to_xy_mm", {u.to.x(), u.to.y()}}, {"depth_mm", u.depth_mm}});
   return j;
 }
 

@@ -106,8 +106,9 @@ void EgmDriver::handle(const uint8_t* data, long n, const sockaddr_in& from) {
   received_.fetch_add(1, std::memory_order_relaxed);
   last_ns_.store(t_rx, std::memory_order_release);
 
-  RobotPose cmd;
-  if (command_slot_.read(cmd)) {
+  bool fresh = false;
+  const RobotPose& cmd = command_slot_.read(&fresh);
+  if (fresh) {
     command_ = cmd;
     has_command_ = true;
   }
@@ -132,7 +133,12 @@ void EgmDriver::receive_loop() {
   }
 }
 
-bool EgmDriver::read(RobotPose& feedback) { return feedback_slot_.read(feedback); }
+bool EgmDriver::read(RobotPose& feedback) {
+  bool fresh = false;
+  const RobotPose& f = feedback_slot_.read(&fresh);
+  if (fresh) feedback = f;
+  return fresh;
+}
 
 void EgmDriver::write(const RobotPose& command) { command_slot_.write(command); }
 
