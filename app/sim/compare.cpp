@@ -2,11 +2,13 @@
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/transformation_estimation_point_to_plane.h>
 #include <pcl/registration/warp_point_rigid_3d.h>
 #include <pcl/search/kdtree.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -19,6 +21,7 @@
 #include "app/sim/simulation.hpp"
 #include "app/sim/vision_seed.hpp"
 #include "registration/error.hpp"
+#include "registration/cost.hpp"
 #include "registration/registration.hpp"
 
 namespace sram::app {
@@ -67,7 +70,9 @@ double median(std::vector<double> v) {
 }
 
 const std::vector<std::string>& method_names() {
-  static const std::vector<std::string> names{"sram", "icp_p2p", "icp_p2l", "seed"};
+  static const std::vector<std::string> names{"sram",         "icp_p2p",     "icp_p2l",
+                                              "seed",         "icp_p2p_true_r", "icp_p2l_true_r",
+                                              "gicp_true_r",  "icp_p2p_r002", "gicp_r002"};
   return names;
 }
 
@@ -164,6 +169,14 @@ IcpResult IcpBaseline::align(const std::vector<Vec2>& points, const std::vector<
     icp.setSearchMethodTarget(impl_->tree_xyz, true);  // built once in the constructor
     return run_stages(icp, source, rho_init, config_);
   }
+  if (kind == IcpKind::Generalized) {
+    CloudXYZ::Ptr source(new CloudXYZ);
+    for (const Vec2& p : points) source->push_back(pcl::PointXYZ(float(p.x()), float(p.y()), 0.0f));
+    pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
+    gicp.setInputTarget(impl_->target_xyz);
+    gicp.setSearchMethodTarget(impl_->tree_xyz, true);
+    return run_stages(gicp, source, rho_init, config_);
+  }
   if (normals.size() != points.size()) throw InputError(located("icp", 0, "one normal per point is required"));
   CloudNormal::Ptr source(new CloudNormal);
   for (size_t i = 0; i < points.size(); ++i) source->push_back(point_normal(points[i], normals[i]));
@@ -217,6 +230,7 @@ CompareReport run_compare(const Scenario& s, const Part& part, const CompareOpti
       times(nc, std::vector<std::vector<double>>(nm));
   std::vector<std::vector<int>> converged(nc, std::vector<int>(nm, 0));
   std::vector<double> counts(nc, 0.0);
+  std::vector<std::vector<Vec4>> observability(nc);
 
   for (int run = 0; run < options.runs; ++run) {
     Scenario sr = s;
@@ -281,6 +295,36 @@ CompareReport run_compare(const Scenario& s, const Part& part, const CompareOpti
       const IcpResult p2l = icp.align(contacts, normals, setup.rho_seed, IcpKind::PointToPlane);
       record(2, p2l.rho, ms_since(t0), p2l.converged);
       record(3, setup.rho_seed, seed_ms, true);
+
+      // Peers given the radius a tool setter measures: true, and true + 0.02 mm.
+      auto with_radius = [&](size_t m, double radius_mm, IcpKind kind) {
+        ToolModel tool = rc.tool;
+        tool.radius_mm = radius_mm;
+        const std::vector<Vec2> pts = nominal_contact_points(obs, tool);
+        const auto t1 = Clock::now();
+        IcpResult res = icp.align(pts, normals, setup.rho_seed, kind);
+        const double ms = ms_since(t1);
+        res.rho[kDr] = radius_mm - r_nominal;
+        record(m, res.rho, ms, res.converged);
+      };
+      const double r_true = setup.tool_radius_true_mm;
+      with_radius(4, r_true, IcpKind::PointToPoint);
+      with_radius(5, r_true, IcpKind::PointToPlane);
+      with_radius(6, r_true, IcpKind::Generalized);
+      with_radius(7, r_true + 0.02, IcpKind::PointToPoint);
+      with_radius(8, r_true + 0.02, IcpKind::Generalized);
+
+      // Observability of SRAM's estimate: the data's information whitened by the prior.
+      {
+        const Mat2 S_inv = rc.S.inverse();
+        const NormalEquations ne = evaluate_cost(obs, reg.correspondences(), reg.rho(), reg.rho(), Mat4::Zero(), S_inv,
+                                                 rc.tool, rc.contact_model, false);
+        const Mat4 L = Eigen::LLT<Mat4>(rc.P0).matrixL();
+        const Mat4 W = L.transpose() * ne.information * L;
+        const Vec4 ev = Eigen::SelfAdjointEigenSolver<Mat4>(0.5 * (W + W.transpose())).eigenvalues();
+        observability[ic].push_back(ev);
+        if (ev.minCoeff() < kObservableRatio && sr_report.converged) converged[ic][0] -= 1;  // never "converged"
+      }
     }
   }
   if (options.show_progress) std::fprintf(stderr, "\n");
@@ -305,6 +349,16 @@ CompareReport run_compare(const Scenario& s, const Part& part, const CompareOpti
       st.edge_error_mm = std::sqrt(edge_sq / n);
       st.time_ms = median(times[ic][m]);
       st.converged_runs = converged[ic][m];
+      if (m == 0 && !observability[ic].empty()) {
+        Vec4 ev = Vec4::Zero();
+        double left = 0.0;
+        for (const Vec4& e : observability[ic]) {
+          ev += e;
+          for (int k = 0; k < 4; ++k) left += e[k] < 1.0 ? 1.0 : 0.0;
+        }
+        st.observability = ev / observability[ic].size();
+        st.directions_left_to_prior = left / observability[ic].size();
+      }
       cr.methods.push_back(st);
     }
     report.results.push_back(cr);
@@ -331,6 +385,11 @@ nlohmann::json compare_json(const CompareReport& r) {
                            {"edge_error_mm", number_json(m.edge_error_mm)},
                            {"time_ms", number_json(m.time_ms)},
                            {"converged_runs", m.converged_runs}};
+      if (m.method == "sram") {
+        methods[m.method]["observability_eigenvalues"] = {number_json(m.observability[0]), number_json(m.observability[1]),
+                                                         number_json(m.observability[2]), number_json(m.observability[3])};
+        methods[m.method]["directions_left_to_prior"] = m.directions_left_to_prior;
+      }
     }
     results.push_back({{"coverage", c.coverage}, {"observations", c.observations}, {"methods", methods}});
     const MethodStats *s = find_method(c, "sram"), *p = find_method(c, "icp_p2p"), *l = find_method(c, "icp_p2l");
@@ -365,6 +424,15 @@ std::string compare_table(const CompareReport& r) {
       out << line;
     }
   }
+  out << "\nSRAM observability (eigenvalues of the prior-whitened data information, ascending; < 1: the prior "
+         "knows more than the data; converged only if all >= 100):\n\n| coverage | eigenvalues | left to prior | sram converged runs |\n|---:|---|---:|---:|\n";
+  for (const CoverageResult& c : r.results) {
+    const MethodStats* s = find_method(c, "sram");
+    std::snprintf(line, sizeof line, "| %.0f%% | %.3g, %.3g, %.3g, %.3g | %.1f | %d/%d |\n", 100.0 * c.coverage,
+                  s->observability[0], s->observability[1], s->observability[2], s->observability[3],
+                  s->directions_left_to_prior, s->converged_runs, r.runs);
+    out << line;
+  }
   out << "\nSRAM / ICP ratios (edge error; time):\n\n| coverage | edge / icp_p2p | edge / icp_p2l | time / icp_p2p | time / icp_p2l |\n"
          "|---:|---:|---:|---:|---:|\n";
   for (const CoverageResult& c : r.results) {
@@ -392,9 +460,12 @@ void write_compare_png(const CompareReport& r, const std::string& path) {
   time.xlabel = "outline covered (%)";
   time.ylabel = "time (ms)";
   time.log_y = true;
-  const std::vector<int> colors{color::blue, color::orange, color::green, color::gray};
+  const std::vector<int> colors{color::blue, color::orange, color::green, color::gray, color::red,
+                                color::purple, color::brown, color::pink, color::cyan};
   const std::vector<std::string> labels{"SRAM (batch)", "PCL ICP point-to-point", "PCL ICP point-to-plane",
-                                        r.seed_source == "vision" ? "vision seed alone" : "config prior alone"};
+                                        r.seed_source == "vision" ? "vision seed alone" : "config prior alone",
+                                        "ICP p2p, true radius", "ICP p2l, true radius", "PCL GICP, true radius",
+                                        "ICP p2p, radius +0.02", "GICP, radius +0.02"};
   for (size_t m = 0; m < method_names().size(); ++m) {
     Series e, t;
     e.label = t.label = labels[m];

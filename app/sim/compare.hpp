@@ -11,6 +11,9 @@
 //              WarpPointRigid3D: tx, ty, rotation about z; the default 6-DOF linear solver is
 //              singular for planar data with in-plane normals), target normals from the outline,
 //              source normals -u_n;
+//  - *_true_r: the same ICPs (and PCL's GeneralizedIterativeClosestPoint, gicp) with contact points
+//              built with the TRUE tool radius, as if a tool setter had measured it, and *_r002
+//              with the true radius + 0.02 mm (a good tool setter's error); their dr is that radius;
 //  - seed:     the estimator's seed alone (the camera's pose with prior.source vision, else the
 //              scenario's config prior; CompareReport::seed_source says which).
 // ICP does not estimate the tool radius, so its dr is 0 and its dr error is -dr_true. Both ICPs
@@ -25,6 +28,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -51,7 +55,7 @@ struct IcpConfig {
   double target_spacing_mm = 0.2;      // densified nominal outline
 };
 
-enum class IcpKind { PointToPoint, PointToPlane };
+enum class IcpKind { PointToPoint, PointToPlane, Generalized };
 
 struct IcpResult {
   Vec4 rho = Vec4::Zero();   // dr = 0
@@ -94,8 +98,17 @@ struct MethodStats {
   Vec4 error_rms = Vec4::Zero();    // RMS over runs
   double edge_error_mm = 0.0;       // RMS over runs of each run's edge error
   double time_ms = 0.0;             // median over runs
-  int converged_runs = 0;           // solver's own convergence flag (seed: all)
+  int converged_runs = 0;           // solver's own convergence flag (seed: all); sram: also observable
+  /// sram only: eigenvalues (ascending, mean over runs) of the data's information whitened by the
+  /// prior, L' (sum J'S^-1J) L with P0 = L L': below 1 the prior knows more than the data in that
+  /// direction. directions_left_to_prior: mean count of eigenvalues < 1. SRAM counts as converged
+  /// only if every eigenvalue is >= kObservableRatio (the data shrink every prior sigma 10x).
+  Vec4 observability = Vec4::Constant(std::nan(""));
+  double directions_left_to_prior = 0.0;
 };
+
+/// Whitened information eigenvalue every direction must reach for a converged SRAM estimate.
+constexpr double kObservableRatio = 100.0;
 
 struct CoverageResult {
   double coverage = 0.0;
