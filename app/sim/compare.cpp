@@ -425,7 +425,7 @@ std::string compare_table(const CompareReport& r) {
     }
   }
   out << "\nSRAM observability (eigenvalues of the prior-whitened data information, ascending; < 1: the prior "
-         "knows more than the data; converged only if all >= 100):\n\n| coverage | eigenvalues | left to prior | sram converged runs |\n|---:|---|---:|---:|\n";
+         "knows more than the data; converged only if all >= 1):\n\n| coverage | eigenvalues | left to prior | sram converged runs |\n|---:|---|---:|---:|\n";
   for (const CoverageResult& c : r.results) {
     const MethodStats* s = find_method(c, "sram");
     std::snprintf(line, sizeof line, "| %.0f%% | %.3g, %.3g, %.3g, %.3g | %.1f | %d/%d |\n", 100.0 * c.coverage,

@@ -102,13 +102,13 @@ struct MethodStats {
   /// sram only: eigenvalues (ascending, mean over runs) of the data's information whitened by the
   /// prior, L' (sum J'S^-1J) L with P0 = L L': below 1 the prior knows more than the data in that
   /// direction. directions_left_to_prior: mean count of eigenvalues < 1. SRAM counts as converged
-  /// only if every eigenvalue is >= kObservableRatio (the data shrink every prior sigma 10x).
+  /// only if every eigenvalue is >= kObservableRatio (no direction is left to the prior).
   Vec4 observability = Vec4::Constant(std::nan(""));
   double directions_left_to_prior = 0.0;
 };
 
 /// Whitened information eigenvalue every direction must reach for a converged SRAM estimate.
-constexpr double kObservableRatio = 100.0;
+constexpr double kObservableRatio = 1.0;
 
 struct CoverageResult {
   double coverage = 0.0;
