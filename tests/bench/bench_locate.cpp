@@ -3,6 +3,7 @@
 
 #include "vision/locate.hpp"
 #include "vision/render.hpp"
+#include "vision/render_scene.hpp"
 
 namespace {
 
@@ -31,6 +32,32 @@ void BM_LocatePart(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LocatePart)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// The figure: one locate at 1600x1200 (0.147 mm/px from 900 mm) of a realistic image of
+// a 3 mm part (front light, clutter touching it, scratches, burrs, noise, JPEG): both faces tried.
+void BM_LocateField1600(benchmark::State& state) {
+  const sram::CameraModel cam = sram::look_at_camera(1600, 1200, {0, 0, 900}, {0, 0}, 0.147, {-0.06, 0.02, 0, 0, 0});
+  const sram::Part part = bench_part();
+  sram::SceneOptions so;
+  so.thickness_mm = 3;
+  so.light = state.range(0) ? sram::SceneOptions::Light::Back : sram::SceneOptions::Light::Front;
+  const cv::Mat img = sram::render_scene(part, {12.5, -7.25, 37}, cam, so);
+  sram::LocateOptions lo;
+  lo.thickness_mm = 3;
+  for (auto _ : state) {
+    sram::LocateResult r = sram::locate_part(img, part, cam, lo);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_LocateField1600)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_RenderScene1600(benchmark::State& state) {
+  const sram::CameraModel cam = sram::look_at_camera(1600, 1200, {0, 0, 900}, {0, 0}, 0.147);
+  const sram::Part part = bench_part();
+  sram::SceneOptions so;
+  for (auto _ : state) benchmark::DoNotOptimize(sram::render_scene(part, {0, 0, 20}, cam, so));
+}
+BENCHMARK(BM_RenderScene1600)->Unit(benchmark::kMillisecond);
 
 void BM_RenderPart(benchmark::State& state) {
   const sram::CameraModel cam = sram::look_at_camera(1280, 1024, {0, 0, 1000}, {0, 0}, 0.3);
