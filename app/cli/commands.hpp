@@ -14,5 +14,8 @@ void add_locate_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
+void add_serve_command(CLI::App& app);
+void add_devices_command(CLI::App& app);
+void add_run_command(CLI::App& app);
 
 }  // namespace sram::app
