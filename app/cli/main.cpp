@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // Help and version exit 0; every bad option is bad input, exit 2 like any other.
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const sram::InputError& e) {
     std::fprintf(stderr, "sram: error: %s\n", e.what());
     return 2;
