@@ -47,7 +47,7 @@ struct SafetyCell {
   double force_max_N = 30;
   double force_max_ms = 20;
   double contact_loss_ms = 200;
-  double correction_max_mm = 5;
+  double correction_max_mm = 15;  // must cover the misregistration the prior allows (paper: ~10 mm at the far corner)
   double correction_rate_mm_per_s = 20;
   double lost_max_per_s = 50;            // force-sensor sequence gaps above this rate: a fault
 };

@@ -151,8 +151,10 @@ TEST(JobRunner, CommandsAreRefusedWithAReasonAndRepeatedIdsAreHarmless) {
   EXPECT_THROW(c.runner->load_job(kJob + ".missing"), InputError);
 }
 
-// Disabled: written this round, never yet passed (the job does not reach its final state in 20 s);
-// see README, "Cell runtime: known gaps".
+// Disabled until the recording has its own clock: rows are stamped with the path's job time,
+// which stops while the tool retracts or holds, so every row after the fault repeats the
+// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
+// within 20 s). README, "Running a job on a cell", known gaps.
 TEST(JobRunner, DISABLED_ForceOverTheLimitAbortsWithARetractAndKeepsTheRecording) {
   Cell c = make_cell("force_over_limit");
   start_and_reach_contact(c);
@@ -169,8 +171,10 @@ TEST(JobRunner, DISABLED_ForceOverTheLimitAbortsWithARetractAndKeepsTheRecording
   EXPECT_EQ(c.runner->summary()["final_state"], "Aborted");
 }
 
-// Disabled: written this round, never yet passed (the job does not reach its final state in 20 s);
-// see README, "Cell runtime: known gaps".
+// Disabled until the recording has its own clock: rows are stamped with the path's job time,
+// which stops while the tool retracts or holds, so every row after the fault repeats the
+// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
+// within 20 s). README, "Running a job on a cell", known gaps.
 TEST(JobRunner, DISABLED_ForceSensorStatusAborts) {
   Cell c = make_cell("force_status");
   start_and_reach_contact(c);
@@ -200,8 +204,10 @@ void expect_hold(Cell& c, FaultCode code) {
   expect_complete_recording(c, fault_t);
 }
 
-// Disabled: written this round, never yet passed (the job does not reach its final state in 20 s);
-// see README, "Cell runtime: known gaps".
+// Disabled until the recording has its own clock: rows are stamped with the path's job time,
+// which stops while the tool retracts or holds, so every row after the fault repeats the
+// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
+// within 20 s). README, "Running a job on a cell", known gaps.
 TEST(JobRunner, DISABLED_ContactLostHolds) {
   Cell c = make_cell("contact_lost");
   start_and_reach_contact(c);
@@ -209,8 +215,10 @@ TEST(JobRunner, DISABLED_ContactLostHolds) {
   expect_hold(c, FaultCode::ContactLost);
 }
 
-// Disabled: written this round, never yet passed (the job does not reach its final state in 20 s);
-// see README, "Cell runtime: known gaps".
+// Disabled until the recording has its own clock: rows are stamped with the path's job time,
+// which stops while the tool retracts or holds, so every row after the fault repeats the
+// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
+// within 20 s). README, "Running a job on a cell", known gaps.
 TEST(JobRunner, DISABLED_RobotTimeoutHolds) {
   Cell c = make_cell("robot_timeout");
   start_and_reach_contact(c);
@@ -218,8 +226,10 @@ TEST(JobRunner, DISABLED_RobotTimeoutHolds) {
   expect_hold(c, FaultCode::RobotTimeout);
 }
 
-// Disabled: written this round, never yet passed (the job does not reach its final state in 20 s);
-// see README, "Cell runtime: known gaps".
+// Disabled until the recording has its own clock: rows are stamped with the path's job time,
+// which stops while the tool retracts or holds, so every row after the fault repeats the
+// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
+// within 20 s). README, "Running a job on a cell", known gaps.
 TEST(JobRunner, DISABLED_SequenceGapsAboveTheRateHold) {
   Cell c = make_cell("sequence_gaps");
   start_and_reach_contact(c);
@@ -227,8 +237,10 @@ TEST(JobRunner, DISABLED_SequenceGapsAboveTheRateHold) {
   expect_hold(c, FaultCode::ForceSequenceGaps);
 }
 
-// Disabled: written this round, never yet passed (the job does not reach its final state in 20 s);
-// see README, "Cell runtime: known gaps".
+// Disabled until the recording has its own clock: rows are stamped with the path's job time,
+// which stops while the tool retracts or holds, so every row after the fault repeats the
+// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
+// within 20 s). README, "Running a job on a cell", known gaps.
 TEST(JobRunner, DISABLED_LateRepliesAboveTheRateHold) {
   Cell c = make_cell("late_replies");
   start_and_reach_contact(c);
