@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   sram::app::add_run_command(app);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's own exit status (sram devices: 1 = a device is not ok)
   } catch (const CLI::ParseError& e) {
     // Help and version exit 0; every bad option is bad input, exit 2 like any other.
     return app.exit(e) == 0 ? 0 : 2;
