@@ -9,36 +9,12 @@
 #include "registration/error.hpp"
 #include "vision/locate.hpp"
 #include "vision/render.hpp"
+#include "tests/vision/scene_parts.hpp"
 
 namespace sram {
 namespace {
 
-// A closed loop through `corners` (counter-clockwise) with every corner rounded by `r`.
-Loop rounded_polygon(const std::vector<Vec2>& corners, double r) {
-  Loop loop;
-  const size_t n = corners.size();
-  std::vector<Vec2> in(n), out(n);
-  std::vector<Primitive> arcs;
-  for (size_t i = 0; i < n; ++i) {
-    const Vec2 p = corners[(i + n - 1) % n], c = corners[i], q = corners[(i + 1) % n];
-    const Vec2 u = (p - c).normalized(), v = (q - c).normalized();
-    const double half = std::acos(std::clamp(u.dot(v), -1.0, 1.0)) / 2;
-    const double d = r / std::tan(half);
-    in[i] = c + u * d;
-    out[i] = c + v * d;
-    const Vec2 centre = c + (u + v).normalized() * (r / std::sin(half));
-    const Vec2 a = in[i] - centre, b = out[i] - centre;
-    const double start = std::atan2(a.y(), a.x());
-    double sweep = std::atan2(b.y(), b.x()) - start;
-    sweep = std::remainder(sweep, 2 * M_PI);
-    arcs.push_back(make_arc(centre, r, start, sweep));
-  }
-  for (size_t i = 0; i < n; ++i) {
-    loop.push_back(arcs[i]);
-    loop.push_back(make_segment(out[i], in[(i + 1) % n]));
-  }
-  return loop;
-}
+using testparts::rounded_polygon;  // tests/vision/scene_parts.hpp
 
 Loop circle_hole(const Vec2& c, double r) {  // clockwise, as holes run
   return {make_arc(c, r, 0.0, -M_PI), make_arc(c, r, -M_PI, -M_PI)};
