@@ -1,4 +1,5 @@
 #include "vision/render.hpp"
+#include "vision/scanline_coverage.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -57,20 +58,7 @@ void add_coverage(cv::Mat& coverage, const std::vector<std::vector<cv::Point2d>>
     auto& v = xs[l];
     if (v.size() < 2) continue;
     std::sort(v.begin(), v.end());
-    float* row = coverage.ptr<float>(l / S);
-    for (size_t k = 0; k + 1 < v.size(); k += 2) {
-      const double x0 = std::max(v[k] + 0.5, 0.0), x1 = std::min(v[k + 1] + 0.5, static_cast<double>(coverage.cols));
-      if (x1 <= x0) continue;
-      // In shifted coordinates pixel i spans [i, i + 1).
-      const int i0 = static_cast<int>(std::floor(x0)), i1 = static_cast<int>(std::floor(x1));
-      if (i0 == i1) {
-        row[i0] += static_cast<float>(w * (x1 - x0));
-        continue;
-      }
-      row[i0] += static_cast<float>(w * (i0 + 1 - x0));
-      for (int i = i0 + 1; i < i1; ++i) row[i] += static_cast<float>(w);
-      if (i1 < coverage.cols) row[i1] += static_cast<float>(w * (x1 - i1));
-    }
+    add_scanline_coverage(coverage.ptr<float>(l / S), coverage.cols, v, w);
   }
 }
 

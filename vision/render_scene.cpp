@@ -9,6 +9,7 @@
 
 #include "registration/error.hpp"
 #include "vision/render.hpp"
+#include "vision/scanline_coverage.hpp"
 
 namespace sram {
 namespace {
@@ -87,20 +88,7 @@ cv::Mat coverage(const Intervals& xs, cv::Size size, int S) {
   cv::Mat cov(size, CV_32F, cv::Scalar(0));
   const double w = 1.0 / S;
   for (size_t l = 0; l < xs.size(); ++l) {
-    float* row = cov.ptr<float>(static_cast<int>(l) / S);
-    const auto& v = xs[l];
-    for (size_t k = 0; k + 1 < v.size(); k += 2) {
-      const double x0 = std::max(v[k] + 0.5, 0.0), x1 = std::min(v[k + 1] + 0.5, static_cast<double>(size.width));
-      if (x1 <= x0) continue;
-      const int i0 = static_cast<int>(std::floor(x0)), i1 = static_cast<int>(std::floor(x1));
-      if (i0 == i1) {
-        row[i0] += static_cast<float>(w * (x1 - x0));
-        continue;
-      }
-      row[i0] += static_cast<float>(w * (i0 + 1 - x0));
-      for (int i = i0 + 1; i < i1; ++i) row[i] += static_cast<float>(w);
-      if (i1 < size.width) row[i1] += static_cast<float>(w * (x1 - i1));
-    }
+    add_scanline_coverage(cov.ptr<float>(static_cast<int>(l) / S), size.width, xs[l], w);
   }
   cv::min(cov, 1.0, cov);
   return cov;
