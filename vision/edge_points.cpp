@@ -110,12 +110,13 @@ std::vector<EdgePoint> edge_points(const Segmentation& seg, const Region& region
   const double h = 0.5;  // profile sample spacing, px
   const int m = static_cast<int>(std::ceil(o.search_px / h));
   std::vector<double> prof(2 * m + 3), grad(2 * m + 1);
-  auto walk = [&](const std::vector<cv::Point>& c, int loop) {
+  auto walk = [&](const std::vector<cv::Point>& c, int loop, const std::vector<char>* cut) {
     const int n = static_cast<int>(c.size());
     if (n < 4 * o.tangent_span) return;
     const int every = std::max(1, static_cast<int>(std::lround(o.step_px)));
     int index = 0;
     for (int i = 0; i < n; i += every) {
+      if (cut && cut->size() == c.size() && (*cut)[i]) continue;
       const cv::Point2d a = c[(i - o.tangent_span + n) % n], b = c[(i + o.tangent_span) % n];
       cv::Point2d t = b - a;
       const double tl = std::hypot(t.x, t.y);
@@ -156,8 +157,8 @@ std::vector<EdgePoint> edge_points(const Segmentation& seg, const Region& region
       out.push_back(e);
     }
   };
-  walk(region.outer, 0);
-  for (size_t k = 0; k < region.holes.size(); ++k) walk(region.holes[k], static_cast<int>(k) + 1);
+  walk(region.outer, 0, &region.outer_cut);
+  for (size_t k = 0; k < region.holes.size(); ++k) walk(region.holes[k], static_cast<int>(k) + 1, nullptr);
   // Drop weak maxima (noise next to a faint stretch of edge): below a third of the median.
   if (!out.empty()) {
     std::vector<double> s;

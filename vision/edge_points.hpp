@@ -14,6 +14,9 @@ struct Region {
   std::vector<std::vector<cv::Point>> holes;
   double area_px = 0.0;         // outer minus holes
   bool touches_border = false;  // within 2 px of the image border
+  /// Per point of `outer` (empty: none): 1 where the outline was cut off touching clutter
+  /// (split_regions.hpp) or lies within a guard band of such a cut; no edge is taken there.
+  std::vector<char> outer_cut;
 };
 
 struct Segmentation {

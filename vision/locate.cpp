@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "registration/error.hpp"
+#include "vision/part_symmetry.hpp"
 #include "vision/render.hpp"
+#include "vision/split_regions.hpp"
 
 namespace sram {
 namespace {
@@ -44,10 +46,10 @@ struct Fitted {
 };
 
 // Every coarse candidate refined; sorted best first by score (inlier fraction within tol).
-std::vector<Fitted> fit_candidates(const PartIndex& index, const AreaMoments& cad, const AreaMoments& seen,
+std::vector<Fitted> fit_candidates(const PartIndex& index, const std::vector<Eigen::Vector3d>& starts,
                                    const EdgeSet& edges, const LocateOptions& o, double gsd) {
   std::vector<Fitted> fits;
-  for (const Eigen::Vector3d& start : coarse_candidates(cad, seen, o.ring))
+  for (const Eigen::Vector3d& start : starts)
     fits.push_back({fit_pose(index, edges, start, o.fit), 0});
   double sigma_best = 1e300;
   for (const auto& f : fits) sigma_best = std::min(sigma_best, f.fit.sigma_mm);
@@ -108,26 +110,37 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
     return area_moments(to_table(r.outer), holes);
   };
   // Part-sized regions (area measured on the top face's plane, so tilt and distortion do not
-  // matter). Clutter touching the part merges with it into a larger region: an opening of
-  // growing radius cuts the contact necks until a part-sized region stands alone.
+  // matter). Clutter touching the part merges with it into a larger region: such regions are
+  // eroded by a growing radius and split along their necks until a part-sized piece stands alone
+  // (split_regions.hpp; an opening cannot part two shapes in contact).
   std::vector<Region> regions = seg.regions;
   std::vector<const Region*> whole;
   std::vector<AreaMoments> whole_m;
+  std::vector<size_t> merged_regions;  // indices in seg.regions, found at radius 0
   double largest = 0, opening = 0;
   bool cut = false, merged = false;
-  for (const double radius : {0.0, 2.0, 4.0, 7.0, 11.0}) {
+  for (const double radius : {0.0, 3.0, 5.0, 8.0, 12.0, 17.0}) {
     if (radius > 0) {
-      if (!merged) break;
-      const int k = static_cast<int>(2 * radius + 1);
-      cv::Mat m;
-      cv::morphologyEx(seg.mask, m, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k)));
-      regions = regions_of(m, min_area_px, min_hole_px);
+      if (merged_regions.empty()) break;
+      regions.clear();
+      for (size_t i = 0; i < seg.regions.size(); ++i)
+        if (std::find(merged_regions.begin(), merged_regions.end(), i) == merged_regions.end())
+          regions.push_back(seg.regions[i]);
+      for (const size_t i : merged_regions) {
+        const Region& r = seg.regions[i];
+        cv::Mat only = cv::Mat::zeros(seg.mask.size(), CV_8U);
+        cv::drawContours(only, std::vector<std::vector<cv::Point>>{r.outer}, 0, cv::Scalar(255), cv::FILLED);
+        only &= seg.mask;
+        for (Region& piece : split_touching(only, cv::boundingRect(r.outer), radius, min_area_px, min_hole_px))
+          regions.push_back(std::move(piece));
+      }
     }
     whole.clear();
     whole_m.clear();
     cut = merged = false;
     largest = 0;
-    for (const Region& r : regions) {
+    for (size_t i = 0; i < regions.size(); ++i) {
+      const Region& r = regions[i];
       const AreaMoments m = moments_of(r);
       largest = std::max(largest, m.area);
       if (r.touches_border) {
@@ -140,6 +153,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
         whole_m.push_back(m);
       } else if (ratio > 1.0 && ratio < 4.0) {
         merged = true;
+        if (radius == 0) merged_regions.push_back(i);
       }
     }
     opening = radius;
@@ -147,14 +161,33 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   }
   if (cut)
     throw InputError("image: a part-sized object is cut by the image border; the part must lie wholly in view");
-  if (whole.empty())
+  // Clutter that no erosion parts from the part (a thin ring vanishes before its neck does):
+  // the merged region itself, fitted from a ring of starting angles as well; the clutter's
+  // edges are the fit's outliers and the quality test below decides.
+  const Region* chosen = whole.size() == 1 ? whole[0] : nullptr;
+  AreaMoments seen = whole.size() == 1 ? whole_m[0] : AreaMoments{};
+  const bool touching = whole.empty() && !merged_regions.empty();
+  if (touching) {
+    for (const size_t i : merged_regions) {
+      const AreaMoments m = moments_of(seg.regions[i]);
+      if (!chosen || m.area < seen.area) chosen = &seg.regions[i], seen = m;
+    }
+  }
+  if (!chosen && whole.empty())
     throw InputError("image: part not found: no region of area " + fmt(cad.area) + " mm^2 +-" +
-                     fmt(100 * o.area_tolerance) + "% (largest region " + fmt(largest) + " mm^2" +
-                     (merged ? ", merged with other objects that an opening of 11 px does not separate" : "") + ")");
+                     fmt(100 * o.area_tolerance) + "% (largest region " + fmt(largest) + " mm^2)");
   if (whole.size() > 1)
     throw InputError("image: " + std::to_string(whole.size()) + " part-sized objects in view; expected one");
-  const Region& region = *whole[0];
-  const AreaMoments& seen = whole_m[0];
+  const Region& region = *chosen;
+  auto starts_for = [&](const AreaMoments& drawn) {
+    std::vector<Eigen::Vector3d> s = coarse_candidates(drawn, seen, o.ring);
+    for (int k = 0; touching && k < o.ring; ++k) {
+      const double th = 2 * M_PI * k / o.ring;
+      const Eigen::Vector2d at = seen.centroid - Eigen::Rotation2Dd(th) * drawn.centroid;
+      s.emplace_back(at.x(), at.y(), th);
+    }
+    return s;
+  };
 
   // Sub-pixel edge points; their rays met with the top face's plane (and the table's).
   const std::vector<EdgePoint> ep = edge_points(seg, region, o.edges);
@@ -182,15 +215,17 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
 
   // Both faces: the drawing as it is, and turned over (mirrored about the part frame's x axis).
   const PartIndex index(part);
-  std::vector<Fitted> fits = fit_candidates(index, cad, seen, edges, o, gsd);
+  std::vector<Fitted> fits = fit_candidates(index, starts_for(cad), edges, o, gsd);
   LocateResult res;
   res.thickness_mm = t;
   std::vector<const Fitted*> distinct;
   for (const auto& f : fits) {
     bool dup = false;
     for (const Fitted* d : distinct)
-      dup |= (f.fit.pose.head<2>() - d->fit.pose.head<2>()).norm() < 0.5 &&
-             std::abs(std::remainder(f.fit.pose.z() - d->fit.pose.z(), 2 * M_PI)) < 0.5 / kDeg;
+      dup = dup ||
+            ((f.fit.pose.head<2>() - d->fit.pose.head<2>()).norm() < 0.5 &&
+             std::abs(std::remainder(f.fit.pose.z() - d->fit.pose.z(), 2 * M_PI)) < 0.5 / kDeg) ||
+            same_placement(part, index, f.fit.pose, part, index, d->fit.pose, o.same_placement_mm);
     if (!dup) distinct.push_back(&f);
   }
   const Fitted& best = *distinct[0];
@@ -207,23 +242,28 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   dg.coverage = best.fit.coverage;
   dg.correlation_inflation = best.fit.correlation_inflation;
   dg.opening_px = opening;
+  dg.offset_mm = best.fit.offset_mm;
+  dg.clutter_touching = touching || opening > 0;
   res.pose = Eigen::Vector3d(best.fit.pose.x(), best.fit.pose.y(), best.fit.pose.z() * kDeg);
   res.score = best.score;
-  const std::string failure = quality_failure(best.fit, o, gsd);
+  std::string failure = quality_failure(best.fit, o, gsd);
+  if (!failure.empty() && touching) failure += " (the part touches other objects in view)";
   if (o.try_mirrored) {
     const Part flipped_part = mirrored(part);
     const PartIndex mindex(flipped_part);
     AreaMoments mcad = cad;
     mcad.centroid.y() = -mcad.centroid.y();
     mcad.second(0, 1) = mcad.second(1, 0) = -cad.second(0, 1);
-    const std::vector<Fitted> mf = fit_candidates(mindex, mcad, seen, edges, o, gsd);
+    const std::vector<Fitted> mf = fit_candidates(mindex, starts_for(mcad), edges, o, gsd);
     const FitResult& m = mf[0].fit;
     dg.mirrored_sigma_mm = m.sigma_mm;
     dg.mirrored_coverage = m.coverage;
     const bool m_ok = quality_failure(m, o, gsd).empty();
     const bool m_better = m.coverage > best.fit.coverage + o.flip_coverage_margin ||
                           m.sigma_mm < o.flip_sigma_ratio * best.fit.sigma_mm;
-    if (m_ok && (!failure.empty() || m_better)) {
+    // The turned-over drawing at its fit lying where the drawn one lies: a mirror-symmetric part.
+    dg.mirror_symmetric = same_placement(flipped_part, mindex, m.pose, part, index, best.fit.pose, o.same_placement_mm);
+    if (m_ok && !dg.mirror_symmetric && (!failure.empty() || m_better)) {
       res.status = "flipped";
       res.message = "the part lies upside down: the mirrored outline fits (sigma " + fmt(m.sigma_mm) + " mm, " +
                     fmt(100 * m.coverage) + "% of the outline) and the drawn one does not (sigma " +
@@ -231,7 +271,6 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
       res.pose = Eigen::Vector3d(m.pose.x(), m.pose.y(), m.pose.z() * kDeg);  // of the mirrored drawing
       throw LocateRefused("image: " + res.message, res);
     }
-    dg.mirror_symmetric = m_ok && failure.empty();
   }
   if (!failure.empty()) {
     res.status = "refused";

@@ -24,6 +24,9 @@ struct LocateOptions {
   int ring = 36;                 // starting angles for a part without defined principal axes
   /// Two candidates are equally good when their inlier fractions differ by less than this.
   double ambiguity_margin = 0.01;
+  /// Candidates (and the two faces) whose outlines coincide within this many mm are one
+  /// placement: a symmetry of the part, the same tool path, not an ambiguity.
+  double same_placement_mm = 0.05;
   /// Add the calibration's reprojection RMS (camera rms_px) as a systematic error of the pose.
   bool inflate_by_calibration = true;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
@@ -58,8 +61,10 @@ struct LocateDiagnostics {
   double inlier_fraction = 0;   // edge points kept by the robust fit
   double coverage = 0;          // fraction of the outline matched by inliers
   double correlation_inflation = 1;  // sandwich / white-noise variance: the residuals' structure
-  double opening_px = 0;        // radius of the opening that split clutter off the part (0: none)
-  bool mirror_symmetric = false;     // the mirrored outline fits as well (same job either way)
+  double offset_mm = 0;         // uniform outward offset of the seen edges (fit unknown)
+  bool clutter_touching = false; // other objects touch the part (split off, or left to the robust fit)
+  double opening_px = 0;        // radius of the erosion that split touching clutter off the part (0: none)
+  bool mirror_symmetric = false;     // the mirrored outline at its fit covers the drawn one's (same job either way)
   double mirrored_sigma_mm = 0, mirrored_coverage = 0;  // the other face's fit
   Eigen::Matrix3d P_image = Eigen::Matrix3d::Zero();        // P's part from the image fit
   Eigen::Matrix3d P_calibration = Eigen::Matrix3d::Zero();  // from the camera file (extrinsics, rms)

@@ -232,6 +232,22 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     linearise(res.pose);
     const double lim = o.reject_k * sigma;
     for (size_t i = 0; i < n; ++i) in[i] = std::abs(r[i]) <= lim;
+    // Next to a stretch of outliers (an object touching the part, a reflection) the edge profile
+    // still sees it within the search window, so the neighbouring points are biased though
+    // inside the limit: a guard band of points either side goes with the stretch.
+    if (o.guard_points > 0) {
+      std::vector<char> keep = in;
+      for (size_t i = 0; i < n;) {
+        size_t j = i;
+        while (j < n && !in[j] && e.loop_of[j] == e.loop_of[i]) ++j;
+        if (j - i >= static_cast<size_t>(o.guard_min_run)) {
+          for (size_t k = i; k-- > 0 && i - k <= static_cast<size_t>(o.guard_points) && e.loop_of[k] == e.loop_of[i];) keep[k] = 0;
+          for (size_t k = j; k < n && k - j < static_cast<size_t>(o.guard_points) && e.loop_of[k] == e.loop_of[i]; ++k) keep[k] = 0;
+        }
+        i = j > i ? j : i + 1;
+      }
+      in = keep;
+    }
     hard = true;
     res.converged = iterate(15);
   }

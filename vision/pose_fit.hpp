@@ -48,6 +48,8 @@ struct FitOptions {
   double sigma_floor_mm = 0.005;     // lower bound of the robust sigma
   int block = 16;                    // consecutive points per block of the covariance
   double coverage_bin_mm = 2.0;      // outline pieces of this length count as matched or not
+  int guard_min_run = 3;             // a run of at least this many consecutive outliers ...
+  int guard_points = 3;              // ... also takes this many points either side with it
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of

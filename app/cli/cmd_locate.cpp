@@ -95,6 +95,7 @@ void add_locate_command(CLI::App& app) {
                         {"coverage", d.coverage},
                         {"correlation_inflation", d.correlation_inflation},
                         {"opening_px", d.opening_px},
+                        {"clutter_touching", d.clutter_touching},
                         {"mirror_symmetric", d.mirror_symmetric},
                         {"mirrored_sigma_mm", d.mirrored_sigma_mm},
                         {"mirrored_coverage", d.mirrored_coverage},

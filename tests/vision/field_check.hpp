@@ -13,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "part_symmetries.hpp"
 #include "registration/error.hpp"
 #include "vision/locate.hpp"
 #include "vision/render_scene.hpp"
@@ -21,13 +22,30 @@ namespace sram::testparts {
 
 struct FieldStats {
   int n = 0, located = 0, refused = 0, flipped_expected = 0, flipped_detected = 0, wrong = 0;
+  int ambiguous = 0;  // ambiguous results that offer the true pose among their candidates
   double max_xy = 0, max_th = 0, nees_sum = 0, max_resid_ratio = 0, sum_resid_ratio = 0;
   std::map<std::string, int> causes;
 };
 
-// One random scene: pose, light, thickness 1-6 mm, clutter; some upside down.
+// Error of a located pose against the truth, modulo the part's own symmetries (a rectangle turned
+// by 180 deg lies where it lay): x_mm, y_mm, theta_deg of the nearest equivalent truth.
+inline Eigen::Vector3d pose_error(const Eigen::Vector3d& pose, const Eigen::Vector3d& truth, const PartSymmetries& sym) {
+  Eigen::Vector3d best = Eigen::Vector3d::Constant(1e300);
+  for (const Eigen::Vector3d& t : equivalent_poses(sym, truth)) {
+    Eigen::Vector3d e = pose - t;
+    e.z() = std::remainder(e.z(), 360.0);
+    if (e.head<2>().norm() + std::abs(e.z()) < best.head<2>().norm() + std::abs(best.z())) best = e;
+  }
+  return best;
+}
+
+// One random scene: pose, light, thickness 1-6 mm, clutter; some upside down. Outcomes: a pose
+// (right or "confident wrong"), an ambiguous result (right only if a candidate is the truth),
+// "flipped" for an upside-down asymmetric part, or a refusal that names its cause.
 inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng, unsigned seed, double flip_share,
-             FieldStats& st, bool dump = false, bool asymmetric = true) {
+             FieldStats& st, bool dump = false, const PartSymmetries* symmetries = nullptr) {
+  const PartSymmetries sym = symmetries ? *symmetries : part_symmetries(part);
+  const bool asymmetric = !sym.mirror_symmetric;
   std::uniform_real_distribution<double> u01(0, 1);
   const auto [lo, hi] = bounding_box(part.outer);
   const Vec2 mid = (lo + hi) / 2;
@@ -48,10 +66,21 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   so.seed = seed;
   SceneTruth tr;
   const auto t0 = std::chrono::steady_clock::now();
-  const cv::Mat img = render_scene(part, truth, cam, so, &tr);
+  // The camera as it really is: the calibrated one moved by a draw from the calibration's own
+  // extrinsics covariance, so that P's calibration share is tested against a real error.
+  CameraModel real = cam;
+  if (cam.has_extrinsics_cov()) {
+    const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(cam.extrinsics_cov);
+    std::normal_distribution<double> n01(0, 1);
+    Eigen::Matrix<double, 6, 1> z;
+    for (int k = 0; k < 6; ++k) z(k) = n01(rng);
+    const Eigen::Matrix<double, 6, 1> xi = llt.matrixL() * z;
+    for (int k = 0; k < 3; ++k) real.rvec[k] += xi(k), real.tvec_mm[k] += xi(k + 3);
+  }
+  const cv::Mat img = render_scene(part, truth, real, so, &tr);
   const auto t1 = std::chrono::steady_clock::now();
   if (std::getenv("SRAM_TIMING")) std::printf("render %.1f ms\n", std::chrono::duration<double, std::milli>(t1 - t0).count());
-  if (dump) cv::imwrite("/tmp/vis/scene_" + std::to_string(seed) + ".png", img);
+  if (dump || std::getenv("SRAM_FIELD_DUMP")) cv::imwrite("/tmp/vis/scene_" + std::to_string(seed) + ".png", img);
   LocateOptions lo_opt;
   lo_opt.thickness_mm = so.thickness_mm;
   ++st.n;
@@ -60,25 +89,49 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     const LocateResult r = locate_part(img, part, cam, lo_opt);
     if (std::getenv("SRAM_TIMING"))
       std::printf("locate %.1f ms\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
-    Eigen::Vector3d e = r.pose - truth;
-    e.z() = std::remainder(e.z(), 360.0);
+    const Eigen::Vector3d e = pose_error(r.pose, truth, sym);
     if (so.upside_down && (asymmetric || !r.diagnostics.mirror_symmetric)) {
       ++st.wrong;
-      ADD_FAILURE() << "upside-down part located as a pose, seed " << seed;
+      ADD_FAILURE() << "upside-down part located as a pose, seed " << seed << " (part mirror-symmetric "
+                    << sym.mirror_symmetric << ", locate says " << r.diagnostics.mirror_symmetric << ")";
       return;
     }
     if (so.upside_down) return;  // a mirror-symmetric part: the same job either way
+    if (r.ambiguous) {
+      bool offered = false;
+      for (const LocateCandidate& c : r.candidates) {
+        const Eigen::Vector3d ec = pose_error(c.pose, truth, sym);
+        offered = offered || (ec.head<2>().norm() <= 0.1 && std::abs(ec.z()) <= 0.05);
+      }
+      if (offered) {
+        ++st.ambiguous;
+      } else {
+        ++st.wrong;
+        ADD_FAILURE() << "ambiguous result without the true pose among its " << r.candidates.size()
+                      << " candidates, seed " << seed;
+      }
+      return;
+    }
     ++st.located;
     st.max_xy = std::max(st.max_xy, e.head<2>().norm());
     st.max_th = std::max(st.max_th, std::abs(e.z()));
     st.nees_sum += e.dot(r.P.ldlt().solve(e));
+    if (std::getenv("SRAM_FIELD_VERBOSE"))
+      std::printf("seed %u area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f\n", seed,
+                  r.diagnostics.area_ratio, so.light == SceneOptions::Light::Back ? "back" : "front", so.thickness_mm,
+                  e.dot(r.P.ldlt().solve(e)), r.diagnostics.rms_mm / tr.edge_sigma_mm, r.diagnostics.clutter_touching,
+                  r.diagnostics.opening_px, std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2)), e.x(), e.y(), e.z());
     const double ratio = r.diagnostics.rms_mm / std::max(tr.edge_sigma_mm, 1e-9);
     st.max_resid_ratio = std::max(st.max_resid_ratio, ratio);
     st.sum_resid_ratio += ratio;
     if (e.head<2>().norm() > 0.1 || std::abs(e.z()) > 0.05) {
       ++st.wrong;
       ADD_FAILURE() << "confident wrong pose, seed " << seed << " error " << e.transpose() << " light "
-                    << (so.light == SceneOptions::Light::Back ? "back" : "front") << " t " << so.thickness_mm;
+                    << (so.light == SceneOptions::Light::Back ? "back" : "front") << " t " << so.thickness_mm
+                    << " sigma " << r.diagnostics.sigma_edge_mm << " (edge noise " << tr.edge_sigma_mm << ") coverage "
+                    << r.diagnostics.coverage << " inliers " << r.diagnostics.inlier_fraction << " clutter "
+                    << r.diagnostics.clutter_touching << " opening " << r.diagnostics.opening_px << " NEES "
+                    << e.dot(r.P.ldlt().solve(e)) << " offset " << r.diagnostics.offset_mm;
     }
   } catch (const LocateRefused& ex) {
     if (ex.result().flipped() && so.upside_down) {
@@ -86,10 +139,10 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
       return;
     }
     ++st.refused;
-    ++st.causes[ex.result().status + ": " + std::string(ex.what()).substr(0, 60)];
+    ++st.causes[ex.result().status + ": " + std::string(ex.what()).substr(0, 90)];
   } catch (const InputError& ex) {
     ++st.refused;
-    ++st.causes[std::string(ex.what()).substr(0, 70)];
+    ++st.causes[std::string(ex.what()).substr(0, 90)];
   }
 }
 
@@ -104,9 +157,9 @@ inline double nees_hi(int n) {
 }
 
 inline void print(const char* name, const FieldStats& st) {
-  std::printf("%s: %d scenes, %d located, %d refused, upside down %d detected of %d (asymmetric), %d wrong; "
+  std::printf("%s: %d scenes, %d located, %d ambiguous (truth offered), %d refused, upside down %d detected of %d (asymmetric), %d wrong; "
               "max error %.4f mm %.4f deg; mean NEES %.2f (95%% %.2f..%.2f); fit rms / edge noise mean %.2f max %.2f\n",
-              name, st.n, st.located, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
+              name, st.n, st.located, st.ambiguous, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
               st.max_th, st.nees_sum / std::max(st.located, 1), nees_lo(std::max(st.located, 1)),
               nees_hi(std::max(st.located, 1)), st.sum_resid_ratio / std::max(st.located, 1), st.max_resid_ratio);
   for (const auto& [c, k] : st.causes) std::printf("  %3d  %s\n", k, c.c_str());

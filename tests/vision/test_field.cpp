@@ -5,29 +5,81 @@
 #include <gtest/gtest.h>
 
 #include "field_check.hpp"
+#include "part_symmetries.hpp"
 #include "scene_parts.hpp"
+#include "vision/part_symmetry.hpp"
 
 namespace sram {
 namespace {
 
 using namespace testparts;
 
+bool has_rotation(const PartSymmetries& s, double deg) {
+  for (double r : s.rotations_rad)
+    if (std::abs(std::remainder(r * 180 / M_PI - deg, 360.0)) < 1e-3) return true;
+  return false;
+}
+
+// The test's symmetry finder on parts whose symmetry is known by construction.
+TEST(PartSymmetries, RectangleBracketAndThirdPartyParts) {
+  const PartSymmetries rect = part_symmetries(dxf_part("ezdxf_forms.dxf", 20));  // 37 x 43 mm rectangle
+  EXPECT_TRUE(rect.mirror_symmetric);
+  EXPECT_EQ(rect.rotations_rad.size(), 2u);
+  EXPECT_TRUE(has_rotation(rect, 0));
+  EXPECT_TRUE(has_rotation(rect, 180));
+  const PartSymmetries square = part_symmetries(dxf_part("ezdxf_forms.dxf", 18));  // 50 x 50 mm
+  EXPECT_TRUE(square.mirror_symmetric);
+  EXPECT_EQ(square.rotations_rad.size(), 4u);
+  EXPECT_TRUE(has_rotation(square, 90));
+  EXPECT_TRUE(has_rotation(square, -90));
+  const PartSymmetries br = part_symmetries(bracket());
+  EXPECT_FALSE(br.mirror_symmetric);
+  EXPECT_EQ(br.rotations_rad.size(), 1u);
+}
+
+// vision/part_symmetry against the brute force: the rectangle turned by 180 deg about its centroid
+// (and turned over) is the same placement; the bracket turned by 180 deg is not, by millimetres.
+TEST(PartSymmetries, SamePlacementAgreesWithTheBruteForce) {
+  for (const Part& part : {dxf_part("ezdxf_forms.dxf", 20), bracket()}) {
+    const PartSymmetries sym = part_symmetries(part);
+    const PartIndex index(part);
+    const Eigen::Vector3d pose(12.0, -30.0, 25.0);
+    const Eigen::Vector3d rad(pose.x(), pose.y(), pose.z() * M_PI / 180);
+    // Turned by 180 deg about the centroid: equivalent_poses' formula for r = pi.
+    PartSymmetries half = sym;
+    half.rotations_rad = {M_PI};
+    const Eigen::Vector3d turned = equivalent_poses(half, pose)[0];
+    const Eigen::Vector3d turned_rad(turned.x(), turned.y(), turned.z() * M_PI / 180);
+    EXPECT_EQ(same_placement(part, index, rad, part, index, turned_rad, 0.05), has_rotation(sym, 180));
+    if (!has_rotation(sym, 180)) EXPECT_GT(placement_defect_mm(part, rad, index, turned_rad), 1.0);
+    // The same pose is always the same placement; a 0.2 mm shift never is.
+    EXPECT_TRUE(same_placement(part, index, rad, part, index, rad, 1e-9));
+    EXPECT_FALSE(same_placement(part, index, rad, part, index, rad + Eigen::Vector3d(0.2, 0, 0), 0.05));
+  }
+}
+
 // Not in CI: the held-out figures do not meet the targets yet (see README); run with
 //   SRAM_FIELD_POSES=200 build/test_vision --gtest_also_run_disabled_tests --gtest_filter=Field.*
 TEST(Field, DISABLED_HeldOutPartsAndCamera) {
   const int total = std::getenv("SRAM_FIELD_POSES") ? std::atoi(std::getenv("SRAM_FIELD_POSES")) : 200;
-  struct Case {
-    const char* file;
-    int index;
-    bool asymmetric;
-  };
-  const std::vector<Case> cases = {{"d2g_Wiele.dxf", 0, true}, {"ezdxf_forms.dxf", 19, true}, {"ezdxf_forms.dxf", 20, true}};
+  // Parts whose size suits the camera's 235 x 176 mm view; their symmetry is found from the
+  // geometry, not declared (ezdxf_forms 20 is a plain rectangle: symmetric every way).
+  const std::vector<std::pair<const char*, int>> files = {
+      {"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
+  std::vector<Part> parts;
+  std::vector<PartSymmetries> syms;
+  for (const auto& [file, index] : files) {
+    parts.push_back(dxf_part(file, index));
+    syms.push_back(part_symmetries(parts.back()));
+    std::printf("%s part %d: mirror-symmetric %d, %zu rotation(s)\n", file, index, syms.back().mirror_symmetric,
+                syms.back().rotations_rad.size());
+  }
   const CameraModel cam = field_holdout_camera();
   FieldStats st;
   std::mt19937 rng(2026);
   for (int i = 0; i < total; ++i) {
-    const Case& c = cases[i % cases.size()];
-    run_one(dxf_part(c.file, c.index), cam, rng, 5000 + i, 0.2, st, false, c.asymmetric);
+    const size_t k = i % parts.size();
+    run_one(parts[k], cam, rng, 5000 + i, 0.2, st, false, &syms[k]);
   }
   print("held-out parts and camera", st);
   EXPECT_EQ(st.wrong, 0);
@@ -37,8 +89,8 @@ TEST(Field, DISABLED_HeldOutPartsAndCamera) {
   EXPECT_LE(st.max_resid_ratio, 1.5);
   EXPECT_GT(st.nees_sum / st.located, nees_lo(st.located));
   EXPECT_LT(st.nees_sum / st.located, nees_hi(st.located));
-  // Refusals name their cause and stay few.
-  EXPECT_LE(st.refused, total / 10);
+  // Refusals and ambiguities name their cause or offer the truth, and stay few.
+  EXPECT_LE(st.refused + st.ambiguous, total / 10);
 }
 
 }  // namespace

@@ -130,22 +130,22 @@ TEST(Locate, NeesInChiSquareInterval) { expect_nees_in_interval(8); }
 // The figure: 100 random poses (about 5 s).
 TEST(Locate, NeesOver100Poses) { expect_nees_in_interval(25); }
 
-TEST(Locate, SymmetricPartIsAmbiguous) {
+// A part that its 180-degree turn lays onto itself: the two fits are one placement (the same
+// tool path), so one pose comes back, not an ambiguity: the truth or its turned twin, accurate.
+TEST(Locate, SymmetricPartIsOnePlacementNotAnAmbiguity) {
   const Part part = symmetric_plate();
   const Eigen::Vector3d truth(12, -8, 33);
   RenderOptions ro;
   const LocateResult r = locate_part(render_part(part, truth, overhead(), ro), part, overhead());
-  EXPECT_TRUE(r.ambiguous);
-  ASSERT_EQ(r.candidates.size(), 2u);
-  // Both the true pose and its 180-degree twin are listed, each accurate.
-  bool found[2] = {false, false};
-  for (const auto& c : r.candidates) {
-    for (int k = 0; k < 2; ++k) {
-      const double dth = std::remainder(c.pose.z() - truth.z() - 180.0 * k, 360.0);
-      if ((c.pose.head<2>() - truth.head<2>()).norm() < 0.1 && std::abs(dth) < 0.05) found[k] = true;
-    }
+  EXPECT_FALSE(r.ambiguous);
+  ASSERT_EQ(r.candidates.size(), 1u);
+  bool found = false;
+  for (int k = 0; k < 2; ++k) {
+    const double dth = std::remainder(r.pose.z() - truth.z() - 180.0 * k, 360.0);
+    // The plate's centroid is its frame's origin, so the turned twin has the same translation.
+    found = found || ((r.pose.head<2>() - truth.head<2>()).norm() < 0.1 && std::abs(dth) < 0.05);
   }
-  EXPECT_TRUE(found[0] && found[1]);
+  EXPECT_TRUE(found) << r.pose.transpose();
 }
 
 TEST(Locate, HolesBreakTheOutlineSymmetry) {

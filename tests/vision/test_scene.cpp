@@ -23,7 +23,9 @@ TEST(Scene, DevelopmentBracket) {
   FieldStats st;
   std::mt19937 rng(7);
   const int n = std::getenv("SRAM_DEV_N") ? std::atoi(std::getenv("SRAM_DEV_N")) : 10;
-  for (int i = 0; i < n; ++i) run_one(bracket(), field_dev_camera(), rng, 100 + i, 0.2, st, std::getenv("SRAM_DUMP"));
+  const Part part = bracket();
+  const PartSymmetries sym = part_symmetries(part);
+  for (int i = 0; i < n; ++i) run_one(part, field_dev_camera(), rng, 100 + i, 0.2, st, std::getenv("SRAM_DUMP"), &sym);
   print("development bracket", st);
 }
 

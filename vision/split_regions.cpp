@@ -1,0 +1,59 @@
+#include "vision/split_regions.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+namespace sram {
+
+std::vector<Region> split_touching(const cv::Mat& mask, const cv::Rect& roi_in, double erode_radius_px,
+                                   double min_area_px, double min_hole_px, int guard_px) {
+  const int pad = 2;
+  const cv::Rect roi = (roi_in + cv::Size(2 * pad, 2 * pad) - cv::Point(pad, pad)) & cv::Rect(0, 0, mask.cols, mask.rows);
+  const cv::Mat m = mask(roi).clone();
+  const int k = 2 * static_cast<int>(std::lround(erode_radius_px)) + 1;
+  cv::Mat eroded;
+  cv::erode(m, eroded, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k)));
+  cv::Mat cores;
+  const int n = cv::connectedComponents(eroded, cores, 8, CV_32S);
+  std::vector<Region> out;
+  auto add = [&](const cv::Mat& piece) {
+    for (Region& r : regions_of(piece, min_area_px, min_hole_px)) {
+      // The cut: outline points whose 8 neighbours all lie in the merged region.
+      const int n_out = static_cast<int>(r.outer.size());
+      std::vector<char> cut(n_out, 0);
+      bool any = false;
+      for (int i = 0; i < n_out; ++i) {
+        const cv::Point& p = r.outer[i];
+        if (p.x < 1 || p.y < 1 || p.x >= m.cols - 1 || p.y >= m.rows - 1) continue;
+        cut[i] = cv::countNonZero(m(cv::Rect(p.x - 1, p.y - 1, 3, 3))) == 9;
+        any = any || cut[i];
+      }
+      if (any) {
+        r.outer_cut.assign(n_out, 0);
+        for (int i = 0; i < n_out; ++i)
+          if (cut[i])
+            for (int d = -guard_px; d <= guard_px; ++d) r.outer_cut[((i + d) % n_out + n_out) % n_out] = 1;
+      }
+      for (cv::Point& p : r.outer) p += roi.tl();
+      for (auto& h : r.holes)
+        for (cv::Point& p : h) p += roi.tl();
+      r.touches_border = false;  // as regions_of decides it, in the whole image
+      for (const cv::Point& p : r.outer)
+        r.touches_border = r.touches_border || p.x <= 1 || p.y <= 1 || p.x >= mask.cols - 2 || p.y >= mask.rows - 2;
+      out.push_back(std::move(r));
+    }
+  };
+  if (n <= 2) {  // nothing came apart (background + at most one piece): the region as it is
+    add(m);
+    return out;
+  }
+  // Every pixel of the region goes to the nearest core: the split runs midway between the
+  // cores, which were eroded equally from their outlines, so along the neck where they touch.
+  cv::Mat dist, nearest;
+  cv::distanceTransform(eroded == 0, dist, nearest, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_CCOMP);
+  double top = 0;
+  cv::minMaxLoc(nearest, nullptr, &top);
+  for (int label = 1; label <= static_cast<int>(top); ++label) add((nearest == label) & m);
+  return out;
+}
+
+}  // namespace sram
