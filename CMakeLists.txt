@@ -132,7 +132,7 @@ set(test_libs_devices sram_contact sram_control sram_vision PkgConfig::ARAVIS Th
 # The tests that start threads, per suite (a gtest filter): the ThreadSanitizer build
 # (SRAM_SANITIZE=thread) builds only these suites and labels these tests `threads`
 # (tests/sanitize.sh runs ctest -L threads). A new threaded suite adds its line here.
-set(threads_filter_app "MonteCarlo*")
+set(threads_filter_app "MonteCarlo*:JobRunner*:SimPeers*")
 set(threads_filter_control "SpscQueue*:LatestValue*:Realtime*:Lockstep*:ControlCycle*:Histogram*:JobRuntime*")
 foreach(s runtime cell devices web server)
   set(threads_filter_${s} "*")

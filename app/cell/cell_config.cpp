@@ -192,6 +192,8 @@ CellConfig parse_cell_config(const std::string& text, const std::string& path) {
   s.correction_max_mm = r.number("safety.correction_max_mm", s.correction_max_mm, 0, 1e3, true);
   s.correction_rate_mm_per_s = r.number("safety.correction_rate_mm_per_s", s.correction_rate_mm_per_s, 0, 1e4, true);
   s.lost_max_per_s = r.number("safety.lost_max_per_s", s.lost_max_per_s, 0, 1e5);
+  s.late_reply_max_per_s = r.number("safety.late_reply_max_per_s", s.late_reply_max_per_s, 0, 1e5);
+  s.force_timeout_ms = r.number("safety.force_timeout_ms", s.force_timeout_ms, 0, 6e4, true);
 
   c.controller.rate_hz = r.number("controller.rate_hz", c.controller.rate_hz, 0, 20000, true);
 

@@ -50,6 +50,8 @@ struct SafetyCell {
   double correction_max_mm = 15;  // must cover the misregistration the prior allows (paper: ~10 mm at the far corner)
   double correction_rate_mm_per_s = 20;
   double lost_max_per_s = 50;            // force-sensor sequence gaps above this rate: a fault
+  double late_reply_max_per_s = 10;      // late EGM replies above this rate: a fault (hold)
+  double force_timeout_ms = 50;          // no new force sample this long while running: hold
 };
 
 struct ControllerCell {

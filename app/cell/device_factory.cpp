@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 
 #include "app/io/camera_yaml.hpp"
 #include "registration/error.hpp"
@@ -46,6 +47,21 @@ EgmConfig egm_config(const CellConfig& cell) {
   c.cycle_ms = r.cycle_ms;
   c.late_reply_ms = r.late_reply_ms;
   return c;
+}
+
+SafetyLimits safety_limits(const CellConfig& cell) {
+  const SafetyCell& s = cell.safety;
+  SafetyLimits l;
+  l.force_max_N = s.force_max_N;
+  l.force_max_ms = s.force_max_ms;
+  l.contact_loss_ms = s.contact_loss_ms;
+  l.correction_max_mm = s.correction_max_mm;
+  l.correction_rate_mm_per_s = s.correction_rate_mm_per_s;
+  l.sequence_loss_max_per_s = s.lost_max_per_s;
+  l.late_reply_max_per_s = s.late_reply_max_per_s;
+  l.force_timeout_ms = s.force_timeout_ms;
+  l.robot_timeout_ms = cell.robot.timeout_ms;
+  return l;
 }
 
 std::unique_ptr<ForceSensor> open_force_sensor(const CellConfig& cell, const SimTwins& twins) {
@@ -102,9 +118,22 @@ std::unique_ptr<CameraDevice> open_camera(const CellConfig& cell, const SimTwins
 
 CellDevices open_devices(const CellConfig& cell, const SimTwins& twins) {
   CellDevices d;
+  if (twins.camera_model) {
+    d.camera_model = twins.camera_model(cell);
+  } else if (!cell.camera.file.empty()) {
+    try {
+      d.camera_model = read_camera_yaml(cell.camera.file);
+    } catch (const InputError& e) {
+      throw InputError(cell.where("camera.file", std::string("camera: ") + e.what()));
+    }
+  } else {
+    d.camera_model = look_at_camera(1280, 1024, Eigen::Vector3d(0, 0, 1000), Eigen::Vector2d(0, 0), 0.3);
+  }
   d.camera = open_camera(cell, twins);
   d.force_sensor = open_force_sensor(cell, twins);
   d.robot = open_robot(cell, twins);
+  d.safety = safety_limits(cell);
+  d.cell_name = cell.path.empty() ? std::string("cell") : std::filesystem::path(cell.path).stem().string();
   return d;
 }
 

@@ -1,5 +1,5 @@
 // Which devices a job runs on: the cell file's drivers, the simulated protocol peers (`--sim`), or
-// the in-process twins (`--sim --in-process`).
+// the in-process twins (`--sim --in-process`). All three open through device_factory.
 #pragma once
 
 #include <string>

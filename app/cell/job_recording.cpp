@@ -41,9 +41,9 @@ JobRecording::JobRecording(std::string dir, const SimulationSetup& setup, bool s
                        "#timestamp [ns],x [mm],y [mm],z [mm],qw,qx,qy,qz,device_stamp [ns]\n"
                        "# measured tool centre, table frame\n");
   path_ = open_stream(d / "path" / "data.csv",
-                      "#timestamp [ns],x [mm],y [mm],nx,ny,cmd_x [mm],cmd_y [mm],cmd_nx,cmd_ny,mode,fault\n"
+                      "#timestamp [ns],x [mm],y [mm],nx,ny,cmd_x [mm],cmd_y [mm],cmd_nx,cmd_ny,mode,fault,path_time [ns]\n"
                       "# x, y, nx, ny: planned path and normal (tool centre -> edge), nominal part frame; "
-                      "cmd_*: commanded\n");
+                      "cmd_*: commanded; path_time: the path sample's own time (stops while holding)\n");
   if (simulated_) truth_ = open_stream(d / "groundtruth" / "data.csv", "#timestamp [ns],dx [mm],dy [mm],theta [deg],dr [mm]\n");
 }
 
@@ -79,15 +79,17 @@ void JobRecording::write_header(const cv::Mat& image, const CameraModel& camera,
 }
 
 void JobRecording::write(const RecordRow& r) {
-  const long long t = to_ns(r.t_s);
+  // Every stream is stamped with the cycle's job clock (monotonic through holds and retracts);
+  // the path's own time follows in path/data.csv (path_time), which stops while the tool holds.
+  const long long t = to_ns(r.cycle_t_s);
   std::fprintf(ft_, "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%lld,%u,%u\n", t, r.force_N.x(), r.force_N.y(), r.force_N.z(),
                r.torque_Nm.x(), r.torque_Nm.y(), r.torque_Nm.z(), static_cast<long long>(r.force_stamp_ns),
                r.force_status, r.force_sequence);
   std::fprintf(robot_, "%lld,%.6f,%.6f,%.6f,1,0,0,0,%lld\n", t, r.feedback_mm.x(), r.feedback_mm.y(), r.feedback_mm.z(),
                static_cast<long long>(r.pose_stamp_ns));
-  std::fprintf(path_, "%lld,%.9f,%.9f,%.12f,%.12f,%.9f,%.9f,%.12f,%.12f,%s,%s\n", t, r.path_point.x(), r.path_point.y(),
-               r.path_normal.x(), r.path_normal.y(), r.command_point.x(), r.command_point.y(), r.command_normal.x(),
-               r.command_normal.y(), mode_name(r.mode), fault_name(r.fault));
+  std::fprintf(path_, "%lld,%.9f,%.9f,%.12f,%.12f,%.9f,%.9f,%.12f,%.12f,%s,%s,%lld\n", t, r.path_point.x(),
+               r.path_point.y(), r.path_normal.x(), r.path_normal.y(), r.command_point.x(), r.command_point.y(),
+               r.command_normal.x(), r.command_normal.y(), mode_name(r.mode), fault_name(r.fault), to_ns(r.t_s));
   const bool on_path = !r.lead_in && r.mode == CycleMode::FollowPath;
   double e = std::nan("");
   if (simulated_ && on_path) e = path_error_mm(setup_, r.command_point);
@@ -102,10 +104,11 @@ void JobRecording::write(const RecordRow& r) {
     trace_tool_.push_back(R_nom_.transpose() * (r.feedback_mm.head<2>() - t_nom_));
     trace_err_.push_back(e);
   }
-  if (r.fault != previous_fault_ && r.fault != FaultCode::None) faults_.push_back({r.t_s, totals_.rows, r.fault});
+  if (r.fault != previous_fault_ && r.fault != FaultCode::None) faults_.push_back({r.t_s, r.cycle_t_s, totals_.rows, r.fault});
   previous_fault_ = r.fault;
   ++totals_.rows;
   totals_.last_t_s = r.t_s;
+  totals_.last_cycle_t_s = r.cycle_t_s;
   if (std::isfinite(e)) {
     ++totals_.rows_in_path;
     totals_.path_error_sq += e * e;

@@ -4,9 +4,10 @@
 //   robot0/data.csv  measured tool centre, table frame     (+ device stamp [ns])
 //   path/data.csv    planned path + normal, nominal part frame, then the commanded (corrected) ones
 //   groundtruth/     truth.rho at the SRAM rate (simulated cells only)
-// Every stream is stamped with the job time of the cycle (t_s, as the loop paired them), so that
-// `sram evaluate` replays exactly what the loop saw; the devices' own stamps follow as extra
-// columns. Rows are flushed to the OS every 1000 rows and at flush(), so a fault loses nothing
+// Every stream is stamped with the job clock of the cycle (RecordRow::cycle_t_s: monotonic, it
+// runs on through holds and retracts; the same stamp in every stream, as the loop paired them),
+// so that `sram evaluate` replays exactly what the loop saw; the devices' own stamps and the
+// path's own time (path_time, which stops while holding) follow as extra columns. Rows are flushed to the OS every 1000 rows and at flush(), so a fault loses nothing
 // that was queued before it. dataset.yaml, cam0/ and part.dxf are written by write_header().
 //
 // It also keeps, for the summary and figures, the path error of each commanded point against the
@@ -30,7 +31,8 @@ namespace sram::app {
 /// A fault as the loop reported it in one cycle's row: recorded when the row's fault differs from
 /// the previous row's (so a persisting condition is one event).
 struct FaultEvent {
-  double t_s = 0;          // job time of the cycle
+  double t_s = 0;          // path time of the cycle (the path sample commanded)
+  double cycle_t_s = 0;    // job clock of the cycle (the recording's timestamp)
   uint64_t row = 0;        // its row in the recording
   FaultCode fault = FaultCode::None;
 };
@@ -39,7 +41,8 @@ struct RecordingTotals {
   uint64_t rows = 0;                 // rows written
   uint64_t rows_in_path = 0;         // rows past the lead-in while following the path
   double path_error_sq = 0, path_error_max = 0;  // against the truth (simulated cells)
-  double last_t_s = 0;
+  double last_t_s = 0;               // path time of the last row
+  double last_cycle_t_s = 0;         // job clock of the last row
 };
 
 class JobRecording : public RecordSink {

@@ -80,7 +80,7 @@ struct JobRunner::Impl {
     if (sm.complete(now(), detail, &tr)) log(tr);
   }
   CommandAnswer apply(PackmlCommand c, uint64_t id, const char* detail);
-  void open_devices(std::unique_lock<std::mutex>& lock);
+  void connect_devices(std::unique_lock<std::mutex>& lock);
   void build_runtime();
   void stop_runtime_and_report(std::unique_lock<std::mutex>& lock);
   bool at_rest(const TelemetrySnapshot& t);
@@ -118,7 +118,9 @@ CommandAnswer JobRunner::Impl::apply(PackmlCommand c, uint64_t id, const char* d
   return a;
 }
 
-void JobRunner::Impl::open_devices(std::unique_lock<std::mutex>& lock) {
+// The factory (device_factory's open_devices behind it) opens the cell's devices; the lock is
+// released meanwhile so that status() keeps answering.
+void JobRunner::Impl::connect_devices(std::unique_lock<std::mutex>& lock) {
   if (devices_open) return;
   const Scenario job = setup->scenario;
   busy = true;
@@ -200,7 +202,7 @@ void JobRunner::Impl::follow_faults(const TelemetrySnapshot& t) {
   // Fault events as the recorder saw them (every cycle's row), so short ones are not missed.
   for (const FaultEvent& e : recording->fault_events(fault_rows_seen, &fault_rows_seen)) {
     const std::string effect = fault_effect(e.fault);
-    faults.push_back({now(), e.t_s, e.fault, effect, sm.state()});
+    faults.push_back({now(), e.t_s, e.cycle_t_s, e.fault, effect, sm.state()});
     if (effect == "abort") pending_abort = e.fault;
     if (effect == "hold" && pending_hold == FaultCode::None) pending_hold = e.fault;
   }
@@ -235,7 +237,7 @@ void JobRunner::Impl::finish_summary() {
     summary["states"].push_back({{"t_s", r.t_s}, {"state", state_name(r.state)}, {"cause", r.cause}});
   summary["faults"] = nlohmann::json::array();
   for (const FaultRecord& f : faults)
-    summary["faults"].push_back({{"t_s", f.t_s}, {"job_t_s", f.job_t_s}, {"fault", fault_name(f.fault)},
+    summary["faults"].push_back({{"t_s", f.t_s}, {"job_t_s", f.job_t_s}, {"cycle_t_s", f.cycle_t_s}, {"fault", fault_name(f.fault)},
                                  {"effect", f.effect}, {"state", state_name(f.state)}});
   summary["final_state"] = state_name(sm.state());
   try {
@@ -260,7 +262,7 @@ void JobRunner::Impl::tick(std::unique_lock<std::mutex>& lock) {
   switch (s) {
     case PackmlState::Resetting: {
       try {
-        open_devices(lock);
+        connect_devices(lock);
         if (sm.state() != PackmlState::Resetting) return;
         build_runtime();
         complete("devices connected, runtime ready");
@@ -390,7 +392,7 @@ LocateReport JobRunner::locate() {
     return rep;
   }
   try {
-    impl_->open_devices(lock);
+    impl_->connect_devices(lock);
   } catch (const std::exception& e) {
     rep.error = e.what();
     return rep;

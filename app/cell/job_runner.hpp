@@ -33,6 +33,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/cell/cell_devices.hpp"
 #include "app/io/scenario.hpp"
 #include "contact/devices/force_sensor.hpp"
 #include "control/devices/robot.hpp"
@@ -45,20 +46,6 @@
 #include "vision/devices/camera_device.hpp"
 
 namespace sram::app {
-
-/// The devices of a cell for one job, as the device factory opens them (drivers or simulated
-/// peers / twins; the simulated ones need the job's truth).
-struct CellDevices {
-  std::unique_ptr<Robot> robot;
-  std::unique_ptr<ForceSensor> force_sensor;
-  std::unique_ptr<CameraDevice> camera;
-  CameraModel camera_model;              // intrinsics + table extrinsics (CAMERA.yaml)
-  SafetyLimits safety;                   // safety.* of CELL.yaml
-  DeviceStepper* stepper = nullptr;      // in-process twins: advanced by the loop (else null)
-  std::string cell_name = "cell";        // for summary.json
-  bool simulated = false;                // truth.* of the job may be used (errors, figures)
-  std::vector<std::shared_ptr<void>> keep_alive;   // simulated peers and their worlds
-};
 
 /// Opens the cell's devices for a job; throws InputError naming the device and key on failure.
 using DeviceFactory = std::function<CellDevices(const Scenario& job)>;
@@ -99,7 +86,8 @@ struct StateRecord {
 
 struct FaultRecord {
   double t_s = 0;                        // runner time when the job thread saw it
-  double job_t_s = 0;                    // job time of the control cycle that raised it
+  double job_t_s = 0;                    // path time of the control cycle that raised it
+  double cycle_t_s = 0;                  // job clock of that cycle (the recording's timestamp)
   FaultCode fault = FaultCode::None;
   std::string effect;                    // "abort", "hold", "clamp", "freeze"
   PackmlState state = PackmlState::Stopped;  // the state it happened in

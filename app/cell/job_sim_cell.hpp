@@ -1,16 +1,24 @@
-// The simulated cell in-process: the runtime's twins (control/sim/sim_devices.hpp: the robot
-// follows its command, the force sensor samples the contact physics against the TRUE part) and the
-// renderer as the camera, all from the job's truth.* keys. No protocols: the fallback of
-// `sram run --sim --in-process` and the fault-injection tests' cell.
+// The simulated cells, both from the job's truth.* keys, both opened through device_factory's
+// open_devices (one device-opening path):
+//  - protocol_sim_cell (`sram run --sim`): the simulated ABB EGM controller and ATI Net F/T on
+//    127.0.0.1 (app/cell/sim_peers.hpp, OS-chosen ports), the Net F/T loaded by the contact
+//    physics (control/sim/sim_world.hpp) against the TRUE part at the simulated robot's actual
+//    tool centre; the loop talks to them through the real EGM and Net F/T drivers.
+//  - in_process_sim_cell (`sram run --sim --in-process`): the runtime's twins
+//    (control/sim/sim_devices.hpp), stepped by the loop itself; no protocols.
+// Both use the renderer as the camera.
 #pragma once
 
 #include <atomic>
 #include <memory>
 
+#include "app/cell/cell_config.hpp"
 #include "app/cell/job_runner.hpp"
 
 namespace sram {
 class SimCell;
+class EgmDriver;
+class NetFtDriver;
 }
 
 namespace sram::app {
@@ -38,5 +46,36 @@ struct InProcessSimOptions {
 };
 
 CellDevices in_process_sim_cell(const Scenario& job, const InProcessSimOptions& options = {});
+
+class SimPeers;
+
+/// Faults injected into the simulated peers' physics (any thread). The protocol faults proper
+/// (status word, sequence gaps, silence, malformed datagrams) are the peers' own (NetFtSim::
+/// set_status / inject, EgmSim::set_silent / inject); late replies are EgmDriver::delay_replies_ms.
+struct PeerFaults {
+  std::atomic<double> force_scale{1.0};        // the contact wrench scaled (a sensor gain error)
+  std::atomic<double> force_push_N{0.0};       // an extra push on the tool along the contact normal,
+                                               // whatever the tool does (a collision: force over the limit)
+  std::atomic<bool> force_zero{false};         // no load at all (contact lost)
+};
+
+/// What a test gets to inject faults with, once the cell is open.
+struct ProtocolSimHandles {
+  SimPeers* peers = nullptr;
+  EgmDriver* robot = nullptr;
+  NetFtDriver* force_sensor = nullptr;
+};
+
+struct ProtocolSimOptions {
+  /// The cell file (robot.cycle_ms, lag_cycles, late_reply_ms, force_sensor.rate_hz, safety.*,
+  /// sensor_to_tool); its robot / force_sensor addresses and ports are replaced by the peers'.
+  CellConfig cell;
+  std::shared_ptr<PeerFaults> faults;          // null: none
+  std::function<void(const ProtocolSimHandles&)> on_created;
+};
+
+/// Starts the peers for the job (robot at the path's start), opens the drivers against them.
+/// Throws InputError naming the device when a peer or driver cannot start.
+CellDevices protocol_sim_cell(const Scenario& job, const ProtocolSimOptions& options);
 
 }  // namespace sram::app

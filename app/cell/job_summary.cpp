@@ -106,7 +106,8 @@ nlohmann::json job_summary_json(const JobReportInput& in) {
   j["gamma_a_final"] = number_json(t.gamma_a);
   // The worker's period: draining the samples into the accumulator, one update, Eq. 17, publish.
   j["sram_update_us"] = stats_json(st.estimator.period_us);
-  j["simulated_s"] = rec.last_t_s;
+  j["simulated_s"] = rec.last_t_s;      // path time reached
+  j["job_s"] = rec.last_cycle_t_s;       // job clock of the last row (runs on through holds)
   j["realtime_factor"] = nullptr;  // a live run runs at the wall clock's pace by construction
   if (in.devices.simulated) {
     const Vec4 error = e.rho - setup.rho_true;

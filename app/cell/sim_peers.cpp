@@ -13,7 +13,8 @@ void SimPeers::stop() {
   if (robot_) robot_->stop();
 }
 
-std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallback contact) {
+std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallback contact, double feedback_noise_mm,
+                                          unsigned noise_seed) {
   auto peers = std::make_unique<SimPeers>();
   CellConfig c = base;
   std::string error;
@@ -34,6 +35,8 @@ std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallbac
   rc.pc_port = pc_port;
   rc.cycle_ms = base.robot.cycle_ms;
   rc.lag_cycles = base.robot.lag_cycles;
+  rc.feedback_noise_mm = feedback_noise_mm;
+  rc.noise_seed = noise_seed;
   const auto& s = base.robot.start_pose;
   rc.start.position_mm = Eigen::Vector3d(s[0], s[1], s[2]);
   rc.start.orientation = Eigen::Quaterniond(s[3], s[4], s[5], s[6]).normalized();

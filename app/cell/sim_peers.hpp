@@ -30,14 +30,17 @@ class SimPeers {
   void stop();
 
  private:
-  friend std::unique_ptr<SimPeers> start_sim_peers(const CellConfig&, ContactCallback);
+  friend std::unique_ptr<SimPeers> start_sim_peers(const CellConfig&, ContactCallback, double, unsigned);
   std::unique_ptr<EgmSim> robot_;
   std::unique_ptr<NetFtSim> force_sensor_;
 };
 
 /// Starts both peers (robot at base.robot.start_pose, sensor at base.force_sensor.rate_hz, the
 /// sensor-to-tool transform of the base applied in reverse so that the driver recovers the
-/// callback's tool-frame wrench). No callback: no load. Throws InputError when a peer cannot start.
-std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallback contact = nullptr);
+/// callback's tool-frame wrench). No callback: no load. feedback_noise_mm: std of the robot's
+/// reported x and y (the job's robot.position_noise_mm; 0: exact). Throws InputError when a peer
+/// cannot start.
+std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallback contact = nullptr,
+                                          double feedback_noise_mm = 0, unsigned noise_seed = 1);
 
 }  // namespace sram::app

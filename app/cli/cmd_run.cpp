@@ -91,14 +91,29 @@ void add_run_command(CLI::App& app) {
                                                   (st.states.empty() ? std::string("?") : st.states.back().cause)));
     }
     send(PackmlCommand::Start, 2);
-    const double limit = args->timeout_s > 0 ? args->timeout_s : 1e9;
     const auto t0 = std::chrono::steady_clock::now();
-    bool timed_out = false;
+    bool timed_out = false, stopped_held = false;
+    double limit = args->timeout_s;
     while (!runner.wait_done(0.2)) {
-      print_progress(runner.status(), tty);
-      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > limit && !timed_out) {
+      const JobStatus st = runner.status();
+      print_progress(st, tty);
+      // 0: the job's length (known once it runs) + 60 s.
+      if (args->timeout_s <= 0 && limit <= 0 && st.telemetry.path_size > 0)
+        limit = static_cast<double>(st.telemetry.path_size) / job_peek.controller_rate_hz + 60.0;
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (limit > 0 && elapsed > limit && !timed_out) {
         timed_out = true;
+        std::fprintf(stderr, "\nsram run: no end after %.0f s: stopping the job\n", limit);
         runner.command(PackmlCommand::Stop, 3);
+      }
+      // Nobody at this terminal can unhold: a job the supervisor held is stopped (outputs written).
+      if (st.state == PackmlState::Held && !stopped_held) {
+        stopped_held = true;
+        std::string cause = "?";
+        for (const StateRecord& r : st.states)
+          if (r.state == PackmlState::Holding) cause = r.cause;
+        std::fprintf(stderr, "\nsram run: the job is held (%s): stopping it\n", cause.c_str());
+        runner.command(PackmlCommand::Stop, 4);
       }
     }
     if (tty) std::fprintf(stderr, "\n");

@@ -52,6 +52,8 @@ bool NetFtSim::start(std::string& error) {
       return false;
     }
     http_thread_ = std::thread([this] { http_->listen_after_bind(); });
+    // Serving before start() returns, so that a driver opened next is answered (bounded: 2 s).
+    for (int i = 0; i < 400 && !http_->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   stop_ = false;
   thread_ = std::thread([this] { run(); });

@@ -118,6 +118,8 @@ void EgmDriver::handle(const uint8_t* data, long n, const sockaddr_in& from) {
   reply.planned.position_mm = has_command_ ? command_.position_mm : fb.position_mm;
   reply.planned.orientation = has_command_ ? command_.orientation : fb.orientation;
   std::string bytes = egm::encode_sensor(reply);
+  const double delay_ms = reply_delay_ms_.load(std::memory_order_relaxed);
+  if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(delay_ms));
   // The controller's address and the port it sent from: EGM answers to the sender.
   if (socket_.send_to(bytes.data(), bytes.size(), from)) replies_.fetch_add(1, std::memory_order_relaxed);
   if (now_ns() - t_rx > static_cast<int64_t>(config_.late_reply_ms * 1e6)) late_.fetch_add(1, std::memory_order_relaxed);

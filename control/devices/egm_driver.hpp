@@ -46,6 +46,9 @@ class EgmDriver final : public Robot {
   RobotCounters counters() const override;
   std::string name() const override;
   int local_port() const { return socket_.local_port(); }
+  /// Fault injection (tests): every reply is held back this long before it is sent, as on a PC
+  /// too busy to answer in time (each then counts as late when above late_reply_ms). 0: none.
+  void delay_replies_ms(double ms) { reply_delay_ms_.store(ms, std::memory_order_relaxed); }
 
  private:
   void receive_loop();
@@ -64,6 +67,7 @@ class EgmDriver final : public Robot {
   RobotPose command_;
   uint32_t reply_seq_ = 0;
   std::atomic<int64_t> last_ns_{0};
+  std::atomic<double> reply_delay_ms_{0};
   std::atomic<uint64_t> received_{0}, dropped_{0}, replies_{0}, late_{0}, lost_{0};
 };
 

@@ -15,7 +15,7 @@ int64_t now_ns() {
 
 }  // namespace
 
-EgmSim::EgmSim(EgmSimConfig config) : config_(std::move(config)) {
+EgmSim::EgmSim(EgmSimConfig config) : config_(std::move(config)), rng_(config_.noise_seed) {
   actual_ = config_.start;
   target_ = config_.start;
 }
@@ -60,6 +60,7 @@ egm::Pose EgmSim::target() const {
 void EgmSim::run() {
   const int64_t period_ns = static_cast<int64_t>(std::llround(config_.cycle_ms * 1e6));
   const double alpha = 1.0 - std::exp(-1.0 / config_.lag_cycles);
+  std::normal_distribution<double> noise(0.0, config_.feedback_noise_mm > 0 ? config_.feedback_noise_mm : 1.0);
   int64_t next = now_ns();
   uint32_t seq = 0;
   std::string previous;
@@ -101,6 +102,10 @@ void EgmSim::run() {
       actual_.orientation = actual_.orientation.slerp(alpha, target_.orientation).normalized();
       m.feedback = actual_;
       m.planned = target_;
+    }
+    if (config_.feedback_noise_mm > 0) {  // the reported position, not where the tool is
+      m.feedback.position_mm.x() += noise(rng_);
+      m.feedback.position_mm.y() += noise(rng_);
     }
     if (silent_.load()) continue;
     m.seqno = ++seq;

@@ -8,6 +8,7 @@
 #include <array>
 #include <atomic>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
 
@@ -23,6 +24,8 @@ struct EgmSimConfig {
   double cycle_ms = 4;
   double lag_cycles = 3;                // first-order tracking time constant, in cycles
   egm::Pose start;                      // where the tool is at power-on
+  double feedback_noise_mm = 0;         // std of the reported x and y (the paper's S_i); 0: exact
+  unsigned noise_seed = 1;
 };
 
 enum class EgmFault {
@@ -65,6 +68,7 @@ class EgmSim {
   std::atomic<uint64_t> sent_{0}, replies_{0}, bad_replies_{0};
   mutable std::mutex mutex_;            // guards actual_ / target_ (peer thread vs. observers)
   egm::Pose actual_, target_;
+  std::mt19937_64 rng_;                 // peer thread only
 };
 
 }  // namespace sram

@@ -39,9 +39,9 @@ Vec2 ControlCycle::to_part(const Vec2& p) const {
 Vec2 ControlCycle::dir_to_table(const Vec2& u) const { return R_part_ * u; }
 Vec2 ControlCycle::commanded_planned_normal_table() const { return dir_to_table(current_.u_n); }
 
-void ControlCycle::step(int64_t now_ns) {
+void ControlCycle::step(int64_t now_ns, int64_t schedule_ns) {
   ingest(now_ns);
-  command(now_ns);
+  command(now_ns, schedule_ns);
 }
 
 void ControlCycle::ingest(int64_t now_ns) {
@@ -77,6 +77,7 @@ void ControlCycle::ingest(int64_t now_ns) {
   }
 
   RecordRow& r = row_;
+  r.cycle_t_s = path_->front().t_s + static_cast<double>(last_command_ns_ - first_command_ns_) * 1e-9;
   r.t_s = current_.t_s;
   r.force_stamp_ns = force_.stamp_ns;
   r.pose_stamp_ns = feedback_.stamp_ns;
@@ -109,6 +110,7 @@ void ControlCycle::ingest(int64_t now_ns) {
   if (ch_.telemetry) {
     TelemetrySnapshot& t = ch_.telemetry->back();
     t.t_s = current_.t_s;
+    t.cycle_t_s = r.cycle_t_s;
     t.normal_force_N = f_n;
     t.force_desired_N = config_.force_desired_N;
     t.sigma_a_mm = sigma_a_;
@@ -149,12 +151,17 @@ void ControlCycle::apply_requested_mode() {
   mode_.store(want, std::memory_order_release);
 }
 
-void ControlCycle::command(int64_t now_ns) {
+void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
+  if (!commanded_) first_command_ns_ = schedule_ns;
+  last_command_ns_ = schedule_ns;
   apply_requested_mode();
   if (ch_.estimate) {
     bool fresh = false;
     const EstimateSnapshot& e = ch_.estimate->read(&fresh);
-    estimate_age_s_ = static_cast<double>(now_ns - e.published_ns) * 1e-9;
+    // Before the first update the slot holds a default snapshot (updates 0, never published): the loop
+    // runs on the seed and there is no estimate whose age could be measured.
+    if (e.updates > 0) estimate_used_ = true;
+    estimate_age_s_ = estimate_used_ ? static_cast<double>(now_ns - e.published_ns) * 1e-9 : 0.0;
     if (fresh && e.updates != estimate_updates_) {
       estimate_updates_ = e.updates;
       estimate_consistent_ = e.consistent;
@@ -202,6 +209,9 @@ void ControlCycle::command(int64_t now_ns) {
     in.robot_feedback_age_ms = robot_.last_feedback_ns() > 0
                                    ? static_cast<double>(now_ns - robot_.last_feedback_ns()) * 1e-6
                                    : 0.0;
+    // Age of the force sample in use (its receive stamp is on the runner's clock); 0 before the
+    // first sample, as for the robot.
+    in.force_sample_age_ms = force_.stamp_ns > 0 ? static_cast<double>(now_ns - force_.stamp_ns) * 1e-6 : 0.0;
     in.force_status = force_.status;
     const ForceSensorCounters fc = force_sensor_.counters();
     const double lost_now = static_cast<double>(fc.lost - force_lost_prev_);

@@ -90,10 +90,15 @@ class ControlCycle {
                         : nullptr;
   }
 
-  /// Both halves; the live loop calls this once per period. now_ns: the runner's clock.
-  void step(int64_t now_ns);
+  /// Both halves; the live loop calls this once per period. now_ns: the runner's clock (when the
+  /// cycle runs: ages of feedback, force samples and estimates); schedule_ns: the cycle's place
+  /// on the schedule (the real-time runner's deadline; default now_ns), which drives the job
+  /// clock of the recording (RecordRow::cycle_t_s), monotonic through holds and retracts.
+  void step(int64_t now_ns, int64_t schedule_ns);
+  void step(int64_t now_ns) { step(now_ns, now_ns); }
   void ingest(int64_t now_ns);
-  void command(int64_t now_ns);
+  void command(int64_t now_ns, int64_t schedule_ns);
+  void command(int64_t now_ns) { command(now_ns, now_ns); }
 
   /// Any thread: applied at the next command().
   void set_mode(CycleMode mode) { requested_mode_.store(mode, std::memory_order_release); }
@@ -110,8 +115,10 @@ class ControlCycle {
   const PathSample& commanded_sample() const { return current_; }
   /// Planned normal of the sample commanded last, table frame (for simulated force twins).
   Vec2 commanded_planned_normal_table() const;
-  /// Age of the estimate when it was last used, s (now - published).
+  /// Age of the estimate when it was last used, s (now - published); meaningful only once
+  /// estimate_used() (before the first estimate the loop runs on the seed: no age).
   double estimate_age_s() const { return estimate_age_s_; }
+  bool estimate_used() const { return estimate_used_; }
   const SupervisorVerdict& last_verdict() const { return verdict_; }
   /// Robot / force reads that returned nothing new (counted, the previous value is reused).
   uint64_t stale_force_reads() const { return stale_force_; }
@@ -148,6 +155,8 @@ class ControlCycle {
   uint64_t estimate_updates_ = 0;
   double sigma_a_ = 0, gamma_ = 1, a_dot_cor_ = 0;
   double estimate_age_s_ = 0;
+  bool estimate_used_ = false;     // an estimate has been published and read
+  int64_t first_command_ns_ = 0, last_command_ns_ = 0;   // schedule of the first / latest command
   double force_lp_N_ = 0;
   ForceSample force_;
   RobotPose feedback_;

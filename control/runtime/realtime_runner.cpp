@@ -67,11 +67,11 @@ void RealtimeRunner::loop() {
     sleep_until_ns(deadline);
     const int64_t woke = monotonic_ns();
     jitter_us_.add(static_cast<double>(woke - deadline) * 1e-3);
-    cycle_.step(woke);
+    cycle_.step(woke, deadline);
     if (stepper_) stepper_->step(woke, cycle_);
     const int64_t done = monotonic_ns();
     compute_us_.add(static_cast<double>(done - woke) * 1e-3);
-    age_ms_.add(cycle_.estimate_age_s() * 1e3);
+    if (cycle_.estimate_used()) age_ms_.add(cycle_.estimate_age_s() * 1e3);
     cycles_.fetch_add(1, std::memory_order_relaxed);
     deadline += period;
     if (done > deadline) {  // missed: skip to the next deadline in the future, count it

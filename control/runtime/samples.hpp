@@ -32,7 +32,11 @@ struct ObservationSample {
 /// One controller cycle as recorded (the recorder's input). Everything a dataset row and the
 /// operator's plots need; the sink decides what to write.
 struct RecordRow {
-  double t_s = 0;                        // job time of the path sample commanded
+  double cycle_t_s = 0;                  // job clock of the command this row answers: the path's
+                                         // start time + the cycles' schedule since the first
+                                         // command. Monotonic (it runs on through holds and
+                                         // retracts); equals t_s while the path is followed on time
+  double t_s = 0;                        // job time of the path sample commanded (stops in Hold)
   int64_t force_stamp_ns = 0, pose_stamp_ns = 0;
   Eigen::Vector3d force_N = Eigen::Vector3d::Zero();      // force on the tool, table frame
   Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();

@@ -17,7 +17,7 @@ force_sensor:
   port: 0                 # filled in by --sim (a real sensor: 49152)
   http_port: 0            # filled in by --sim (a real sensor: 80), netftapi2.xml gives the counts
   local_address: 127.0.0.1
-  timeout_ms: 500
+  timeout_ms: 2000        # the simulated peer shares a loaded machine with the loop
   rate_hz: 1000
   sensor_to_tool:
     rpy_deg: [0, 0, 0]

@@ -1,7 +1,9 @@
-// The job runner end to end on the in-process simulated cell, in real time: the PackML states a
-// job goes through, refused commands, and every safety-supervisor case injected between the twins
-// and the loop, checking the resulting state AND that the recording holds every control cycle up
-// to the fault (no drop, one row per 1 ms path sample, the fault's cycle included).
+// The job runner end to end in real time: the PackML states a job goes through, refused
+// commands, and every safety-supervisor case injected OVER LOOPBACK into the simulated EGM
+// controller and Net F/T (app/cell/sim_peers, the real drivers in between), checking the
+// resulting state AND that the recording holds every control cycle up to the fault (no drop, one
+// row per 1 ms path sample, the fault's cycle included) and goes on after it on its own clock.
+// The operator-command and estimator tests use the in-process twins.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -15,6 +17,9 @@
 
 #include "app/cell/job_runner.hpp"
 #include "app/cell/job_sim_cell.hpp"
+#include "app/cell/sim_peers.hpp"
+#include "contact/devices/netft_driver.hpp"
+#include "control/devices/egm_driver.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {
@@ -35,18 +40,46 @@ bool wait_until(F pred, double timeout_s) {
 
 struct Cell {
   std::shared_ptr<TwinFaults> faults = std::make_shared<TwinFaults>();
+  std::shared_ptr<PeerFaults> peer_faults = std::make_shared<PeerFaults>();
+  std::shared_ptr<ProtocolSimHandles> peers = std::make_shared<ProtocolSimHandles>();
   std::unique_ptr<JobRunner> runner;
   std::string out;
 };
+
+JobRunnerOptions test_options(const std::string& out) {
+  JobRunnerOptions o;
+  o.out_dir = out;
+  o.figures = false;
+  o.fifo_priority = 0;
+  return o;
+}
+
+// The simulated cell over the protocols (data/cells/sim.yaml): faults go over loopback.
+Cell make_protocol_cell(const std::string& name) {
+  Cell c;
+  c.out = (fs::temp_directory_path() / ("sram_job_runner_" + name)).string();
+  fs::remove_all(c.out);
+  auto faults = c.peer_faults;
+  auto handles = c.peers;
+  const CellConfig cell = load_cell_config(std::string(SRAM_SOURCE_DIR) + "/data/cells/sim.yaml");
+  c.runner = std::make_unique<JobRunner>(
+      [faults, handles, cell](const Scenario& job) {
+        ProtocolSimOptions so;
+        so.cell = cell;
+        so.faults = faults;
+        so.on_created = [handles](const ProtocolSimHandles& h) { *handles = h; };
+        return protocol_sim_cell(job, so);
+      },
+      test_options(c.out));
+  c.runner->load_job(kJob);
+  return c;
+}
 
 Cell make_cell(const std::string& name, const std::vector<std::string>& sets = {}) {
   Cell c;
   c.out = (fs::temp_directory_path() / ("sram_job_runner_" + name)).string();
   fs::remove_all(c.out);
-  JobRunnerOptions o;
-  o.out_dir = c.out;
-  o.figures = false;
-  o.fifo_priority = 0;
+  const JobRunnerOptions o = test_options(c.out);
   auto faults = c.faults;
   c.runner = std::make_unique<JobRunner>(
       [faults](const Scenario& job) {
@@ -73,26 +106,27 @@ void start_and_reach_contact(Cell& c) {
   }, 20));
 }
 
-std::vector<double> path_times_s(const std::string& out) {
-  std::ifstream in(out + "/dataset/path/data.csv");
-  std::vector<double> t;
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty() && line[0] != '#') t.push_back(std::stoll(line.substr(0, line.find(','))) * 1e-9);
-  return t;
-}
-
-size_t data_rows(const std::string& file) {
+// One row of a stream: its timestamp [ns] and the fields after it.
+std::vector<std::vector<std::string>> read_rows(const std::string& file) {
   std::ifstream in(file);
-  size_t n = 0;
+  std::vector<std::vector<std::string>> rows;
   std::string line;
-  while (std::getline(in, line)) n += !line.empty() && line[0] != '#';
-  return n;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> f;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    rows.push_back(f);
+  }
+  return rows;
 }
 
-// The recording holds every cycle: as many rows as loop cycles in each stream, nothing dropped,
-// and up to the fault one row per path sample (1 ms apart, none missing), the fault's cycle included.
-void expect_complete_recording(const Cell& c, double fault_job_t_s) {
+// The recording holds every cycle: as many rows as loop cycles in each stream, nothing dropped;
+// every stream on the same job clock, strictly increasing through the fault, the hold and the
+// retract; and up to the fault one row per path sample (path_time 1 ms apart, none missing), the
+// fault's cycle included.
+void expect_complete_recording(const Cell& c, const FaultRecord& fault) {
   const nlohmann::json s = c.runner->summary();
   ASSERT_FALSE(s.is_null());
   const uint64_t cycles = s["loop"]["cycles"].get<uint64_t>();
@@ -102,15 +136,36 @@ void expect_complete_recording(const Cell& c, double fault_job_t_s) {
   const uint64_t rows = s["recording"]["rows"].get<uint64_t>();
   EXPECT_NEAR(static_cast<double>(rows), static_cast<double>(cycles), 1.0);  // the first cycle commands only
   EXPECT_EQ(s["recording"]["records_written"].get<uint64_t>(), rows);
-  EXPECT_EQ(data_rows(c.out + "/dataset/ft0/data.csv"), rows);
-  EXPECT_EQ(data_rows(c.out + "/dataset/robot0/data.csv"), rows);
-  const std::vector<double> t = path_times_s(c.out);
-  ASSERT_EQ(t.size(), rows);
+  const auto path = read_rows(c.out + "/dataset/path/data.csv");
+  const auto ft = read_rows(c.out + "/dataset/ft0/data.csv");
+  const auto robot = read_rows(c.out + "/dataset/robot0/data.csv");
+  ASSERT_EQ(path.size(), rows);
+  ASSERT_EQ(ft.size(), rows);
+  ASSERT_EQ(robot.size(), rows);
+  long long previous = -1;
+  for (size_t k = 0; k < rows; ++k) {
+    ASSERT_EQ(path[k].size(), 12u) << "row " << k;
+    const long long t = std::stoll(path[k][0]);
+    ASSERT_GT(t, previous) << "row " << k << ": the job clock must increase";
+    ASSERT_EQ(ft[k][0], path[k][0]) << "row " << k;
+    ASSERT_EQ(robot[k][0], path[k][0]) << "row " << k;
+    previous = t;
+  }
+  // Up to the fault's path sample (its first row: after it the path time stops while holding).
+  const double t_first = std::stoll(path[0][11]) * 1e-9;
   size_t k = 0;
-  for (; k < t.size() && t[k] <= fault_job_t_s + 1e-9; ++k)
-    ASSERT_NEAR(t[k], t[0] + k * 1e-3, 1e-6) << "row " << k << " of the path stream";
+  for (; k < rows && std::stoll(path[k][11]) * 1e-9 < fault.job_t_s - 1e-9; ++k)
+    ASSERT_NEAR(std::stoll(path[k][11]) * 1e-9, t_first + k * 1e-3, 1e-6) << "row " << k << " of the path stream";
   EXPECT_GT(k, 1000u);
-  EXPECT_GE(t[k - 1], fault_job_t_s - 1e-9);
+  ASSERT_LT(k, rows);
+  EXPECT_NEAR(std::stoll(path[k][11]) * 1e-9, fault.job_t_s, 1e-6) << "the fault's path sample";
+  EXPECT_NEAR(std::stoll(path[k][11]) * 1e-9, t_first + k * 1e-3, 1e-6) << "the fault's path sample";
+  // The fault's cycle is in the recording with its fault, and rows go on after it.
+  bool seen = false;
+  for (size_t i = 0; i < rows && !seen; ++i)
+    seen = std::abs(std::stoll(path[i][0]) * 1e-9 - fault.cycle_t_s) < 1e-6 && path[i][10] == fault_name(fault.fault);
+  EXPECT_TRUE(seen) << "no row of the fault " << fault_name(fault.fault) << " at job clock " << fault.cycle_t_s;
+  EXPECT_GT(std::stoll(path.back()[0]) * 1e-9, fault.cycle_t_s + 0.05);
 }
 
 const FaultRecord* find_fault(const JobStatus& s, FaultCode code) {
@@ -151,100 +206,83 @@ TEST(JobRunner, CommandsAreRefusedWithAReasonAndRepeatedIdsAreHarmless) {
   EXPECT_THROW(c.runner->load_job(kJob + ".missing"), InputError);
 }
 
-// Disabled until the recording has its own clock: rows are stamped with the path's job time,
-// which stops while the tool retracts or holds, so every row after the fault repeats the
-// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
-// within 20 s). README, "Running a job on a cell", known gaps.
-TEST(JobRunner, DISABLED_ForceOverTheLimitAbortsWithARetractAndKeepsTheRecording) {
-  Cell c = make_cell("force_over_limit");
-  start_and_reach_contact(c);
-  c.faults->force_scale = 12.0;  // 3 N -> 36 N, above safety.force_max_N = 30
-  ASSERT_TRUE(c.runner->wait_done(20));
+// Abort-type faults: the loop retracts at once, the job goes Aborting -> Aborted by itself.
+void expect_abort(Cell& c, FaultCode code) {
+  ASSERT_TRUE(c.runner->wait_done(15)) << state_name(c.runner->status().state);
   const JobStatus s = c.runner->status();
   EXPECT_EQ(s.state, PackmlState::Aborted);
-  EXPECT_TRUE(has_state_with_cause(s, PackmlState::Aborting, "command abort: supervisor force_over_limit"));
+  EXPECT_TRUE(has_state_with_cause(s, PackmlState::Aborting, std::string("command abort: supervisor ") + fault_name(code)));
   EXPECT_TRUE(has_state_with_cause(s, PackmlState::Aborted, "retracted"));
-  const FaultRecord* f = find_fault(s, FaultCode::ForceOverLimit);
+  const FaultRecord* f = find_fault(s, code);
   ASSERT_NE(f, nullptr);
   EXPECT_EQ(f->effect, "abort");
-  expect_complete_recording(c, f->job_t_s);
+  expect_complete_recording(c, *f);
   EXPECT_EQ(c.runner->summary()["final_state"], "Aborted");
+  // The retract: the last commanded point lies retract_distance (5 mm) back from where it was.
+  const auto path = read_rows(c.out + "/dataset/path/data.csv");
+  size_t retract_rows = 0;
+  for (const auto& r : path) retract_rows += r[9] == "retract";
+  EXPECT_GT(retract_rows, 200u);
 }
 
-// Disabled until the recording has its own clock: rows are stamped with the path's job time,
-// which stops while the tool retracts or holds, so every row after the fault repeats the
-// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
-// within 20 s). README, "Running a job on a cell", known gaps.
-TEST(JobRunner, DISABLED_ForceSensorStatusAborts) {
-  Cell c = make_cell("force_status");
+TEST(JobRunner, ForceOverTheLimitAbortsWithARetractAndKeepsTheRecording) {
+  Cell c = make_protocol_cell("force_over_limit");
   start_and_reach_contact(c);
-  c.faults->force_status = 0x00010000u;
-  ASSERT_TRUE(c.runner->wait_done(20));
-  const JobStatus s = c.runner->status();
-  EXPECT_EQ(s.state, PackmlState::Aborted);
-  const FaultRecord* f = find_fault(s, FaultCode::ForceSensorStatus);
-  ASSERT_NE(f, nullptr);
-  EXPECT_TRUE(has_state_with_cause(s, PackmlState::Aborting, "supervisor force_sensor_status"));
-  expect_complete_recording(c, f->job_t_s);
+  // A collision: 40 N more along the contact normal, whatever the tool does (the admittance
+  // cannot back away from it), above safety.force_max_N = 30.
+  c.peer_faults->force_push_N = 40.0;
+  expect_abort(c, FaultCode::ForceOverLimit);
+}
+
+TEST(JobRunner, ForceSensorStatusAborts) {
+  Cell c = make_protocol_cell("force_status");
+  start_and_reach_contact(c);
+  c.peers->peers->force_sensor().set_status(0x00010000u);  // in every RDT record from now on
+  expect_abort(c, FaultCode::ForceSensorStatus);
 }
 
 // Hold-type faults: the job goes to Held, then the test stops it (Stopped, outputs written).
 void expect_hold(Cell& c, FaultCode code) {
-  ASSERT_TRUE(wait_until([&] { return c.runner->status().state == PackmlState::Held; }, 20))
+  ASSERT_TRUE(wait_until([&] { return c.runner->status().state == PackmlState::Held; }, 10))
       << state_name(c.runner->status().state);
   const JobStatus s = c.runner->status();
   EXPECT_TRUE(has_state_with_cause(s, PackmlState::Holding, std::string("command hold: supervisor ") + fault_name(code)));
   const FaultRecord* f = find_fault(s, code);
   ASSERT_NE(f, nullptr);
   EXPECT_EQ(f->effect, "hold");
-  const double fault_t = f->job_t_s;
+  const FaultRecord fault = *f;
   ASSERT_TRUE(c.runner->command(PackmlCommand::Stop, 50).accepted);
-  ASSERT_TRUE(c.runner->wait_done(20));
+  ASSERT_TRUE(c.runner->wait_done(10));
   EXPECT_EQ(c.runner->status().state, PackmlState::Stopped);
-  expect_complete_recording(c, fault_t);
+  expect_complete_recording(c, fault);
 }
 
-// Disabled until the recording has its own clock: rows are stamped with the path's job time,
-// which stops while the tool retracts or holds, so every row after the fault repeats the
-// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
-// within 20 s). README, "Running a job on a cell", known gaps.
-TEST(JobRunner, DISABLED_ContactLostHolds) {
-  Cell c = make_cell("contact_lost");
+TEST(JobRunner, ContactLostHolds) {
+  Cell c = make_protocol_cell("contact_lost");
   start_and_reach_contact(c);
-  c.faults->force_zero = true;
+  c.peer_faults->force_zero = true;  // the simulated Net F/T reports no load
   expect_hold(c, FaultCode::ContactLost);
 }
 
-// Disabled until the recording has its own clock: rows are stamped with the path's job time,
-// which stops while the tool retracts or holds, so every row after the fault repeats the
-// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
-// within 20 s). README, "Running a job on a cell", known gaps.
-TEST(JobRunner, DISABLED_RobotTimeoutHolds) {
-  Cell c = make_cell("robot_timeout");
+TEST(JobRunner, RobotTimeoutHolds) {
+  Cell c = make_protocol_cell("robot_timeout");
   start_and_reach_contact(c);
-  c.faults->robot_silent = true;
+  c.peers->peers->robot().set_silent(true);  // the simulated EGM controller stops sending
   expect_hold(c, FaultCode::RobotTimeout);
 }
 
-// Disabled until the recording has its own clock: rows are stamped with the path's job time,
-// which stops while the tool retracts or holds, so every row after the fault repeats the
-// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
-// within 20 s). README, "Running a job on a cell", known gaps.
-TEST(JobRunner, DISABLED_SequenceGapsAboveTheRateHold) {
-  Cell c = make_cell("sequence_gaps");
+TEST(JobRunner, SequenceGapsAboveTheRateHold) {
+  Cell c = make_protocol_cell("sequence_gaps");
   start_and_reach_contact(c);
-  c.faults->force_lost_per_read = 1;  // 1000 lost per second against 50 allowed
+  c.peers->peers->force_sensor().inject(NetFtFault::kGap, 5000);  // one lost record per record: 1000/s against 50
   expect_hold(c, FaultCode::ForceSequenceGaps);
 }
 
-// Disabled until the recording has its own clock: rows are stamped with the path's job time,
-// which stops while the tool retracts or holds, so every row after the fault repeats the
-// fault's stamp and the 1 ms spacing check fails (the abort case also does not reach Aborted
-// within 20 s). README, "Running a job on a cell", known gaps.
-TEST(JobRunner, DISABLED_LateRepliesAboveTheRateHold) {
-  Cell c = make_cell("late_replies");
+TEST(JobRunner, LateRepliesAboveTheRateHold) {
+  Cell c = make_protocol_cell("late_replies");
   start_and_reach_contact(c);
-  c.faults->late_per_read = 1;
+  ASSERT_NE(c.peers->robot, nullptr);
+  c.peers->robot->delay_replies_ms(3.0);  // every EGM reply 3 ms late (robot.late_reply_ms 2): 250/s against 10
   expect_hold(c, FaultCode::RobotLateReply);
 }
 
@@ -262,10 +300,10 @@ TEST(JobRunner, InconsistentEstimatorFreezesTheCorrectionAndTheJobGoesOn) {
   EXPECT_EQ(find_fault(s, FaultCode::EstimatorInconsistent)->effect, "freeze");
   EXPECT_TRUE(wait_until([&] { return c.runner->status().telemetry.correction_frozen; }, 5));
   EXPECT_FALSE(c.runner->status().telemetry.estimator_consistent);
-  const double fault_t = find_fault(s, FaultCode::EstimatorInconsistent)->job_t_s;
+  const FaultRecord fault = *find_fault(s, FaultCode::EstimatorInconsistent);
   ASSERT_TRUE(c.runner->command(PackmlCommand::Stop, 60).accepted);
   ASSERT_TRUE(c.runner->wait_done(20));
-  expect_complete_recording(c, fault_t);
+  expect_complete_recording(c, fault);
 }
 
 // Hold by the operator, unhold: the loop continues from the robot's measured pose, the commanded
