@@ -154,6 +154,7 @@ CellConfig parse_cell_config(const std::string& text, const std::string& path) {
   rb.late_reply_ms = r.number("robot.late_reply_ms", rb.late_reply_ms, 0, 100, true);
   rb.lag_cycles = r.number("robot.lag_cycles", rb.lag_cycles, 0, 100, true);
   rb.start_pose = r.numbers<7>("robot.start_pose", rb.start_pose, -1e5, 1e5);
+  rb.fifo_priority = r.integer("robot.fifo_priority", rb.fifo_priority, 0, 99);
   double qn = std::sqrt(rb.start_pose[3] * rb.start_pose[3] + rb.start_pose[4] * rb.start_pose[4] +
                         rb.start_pose[5] * rb.start_pose[5] + rb.start_pose[6] * rb.start_pose[6]);
   if (std::abs(qn - 1) > 1e-3) r.fail(r.find("robot.start_pose"), "robot.start_pose", "quaternion (qw qx qy qz) is not of norm 1");
@@ -170,6 +171,7 @@ CellConfig parse_cell_config(const std::string& text, const std::string& path) {
     r.fail(r.find("force_sensor.counts_per_force"), "force_sensor.counts_per_force",
            "and counts_per_torque are given together (or both read from netftapi2.xml)");
   fs.timeout_ms = r.integer("force_sensor.timeout_ms", fs.timeout_ms, 1, 60000);
+  fs.fifo_priority = r.integer("force_sensor.fifo_priority", fs.fifo_priority, 0, 99);
   fs.rate_hz = r.number("force_sensor.rate_hz", fs.rate_hz, 0, 10000, true);
   fs.sensor_to_tool_rpy_deg = r.numbers<3>("force_sensor.sensor_to_tool.rpy_deg", fs.sensor_to_tool_rpy_deg, -360, 360);
   fs.sensor_to_tool_offset_mm = r.numbers<3>("force_sensor.sensor_to_tool.offset_mm", fs.sensor_to_tool_offset_mm, -1e4, 1e4);

@@ -20,6 +20,7 @@ struct RobotCell {
   double late_reply_ms = 2;              // an answer later than this after its EgmRobot is late
   double lag_cycles = 3;                 // simulated robot: first-order tracking lag (cycles)
   std::array<double, 7> start_pose{0, 0, 100, 1, 0, 0, 0};  // simulated robot: x y z mm, qw qx qy qz
+  int fifo_priority = 70;                // egm: the receive thread's SCHED_FIFO priority when permitted (0: normal)
 };
 
 struct ForceSensorCell {
@@ -31,6 +32,7 @@ struct ForceSensorCell {
   double counts_per_force = 0;           // counts per N; 0: read from netftapi2.xml
   double counts_per_torque = 0;          // counts per N m; 0: read from netftapi2.xml
   int timeout_ms = 500;
+  int fifo_priority = 70;                // netft: the receive thread's SCHED_FIFO priority when permitted (0: normal)
   double rate_hz = 1000;                 // simulated sensor's output rate
   std::array<double, 3> sensor_to_tool_rpy_deg{0, 0, 0};     // R = Rz(yaw) Ry(pitch) Rx(roll)
   std::array<double, 3> sensor_to_tool_offset_mm{0, 0, 0};   // sensor origin in the tool frame

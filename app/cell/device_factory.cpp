@@ -28,6 +28,7 @@ NetFtConfig netft_config(const CellConfig& cell) {
   c.counts_per_force = f.counts_per_force;
   c.counts_per_torque = f.counts_per_torque;
   c.timeout_ms = f.timeout_ms;
+  c.fifo_priority = f.fifo_priority;
   const auto& r = f.sensor_to_tool_rpy_deg;
   c.sensor_to_tool_R = (Eigen::AngleAxisd(r[2] * kDeg, Eigen::Vector3d::UnitZ()) *
                         Eigen::AngleAxisd(r[1] * kDeg, Eigen::Vector3d::UnitY()) *
@@ -46,6 +47,7 @@ EgmConfig egm_config(const CellConfig& cell) {
   c.timeout_ms = r.timeout_ms;
   c.cycle_ms = r.cycle_ms;
   c.late_reply_ms = r.late_reply_ms;
+  c.fifo_priority = r.fifo_priority;
   return c;
 }
 

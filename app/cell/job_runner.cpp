@@ -207,7 +207,10 @@ void JobRunner::Impl::follow_faults(const TelemetrySnapshot& t) {
     if (effect == "hold" && pending_hold == FaultCode::None) pending_hold = e.fault;
   }
   // The loop switches its own mode on a supervisor verdict (Hold, Retract); the job follows.
-  if (t.mode == CycleMode::Retract && pending_abort == FaultCode::None && t.fault != FaultCode::None)
+  // (The telemetry's fault is only the newest cycle's, which may be a clamp by then: only an
+  // abort-type one is taken; otherwise the recorder's event of the abort follows within ms.)
+  if (t.mode == CycleMode::Retract && pending_abort == FaultCode::None && t.fault != FaultCode::None &&
+      std::string(fault_effect(t.fault)) == "abort")
     pending_abort = t.fault;
   char detail[64];
   const PackmlState s = sm.state();

@@ -37,6 +37,7 @@ std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallbac
   rc.lag_cycles = base.robot.lag_cycles;
   rc.feedback_noise_mm = feedback_noise_mm;
   rc.noise_seed = noise_seed;
+  rc.fifo_priority = 60;   // simulated hardware: not starved by the machine's other work (when permitted)
   const auto& s = base.robot.start_pose;
   rc.start.position_mm = Eigen::Vector3d(s[0], s[1], s[2]);
   rc.start.orientation = Eigen::Quaterniond(s[3], s[4], s[5], s[6]).normalized();
@@ -60,6 +61,7 @@ std::unique_ptr<SimPeers> start_sim_peers(const CellConfig& base, ContactCallbac
   }
   NetFtSimConfig fc;
   fc.rate_hz = base.force_sensor.rate_hz;
+  fc.fifo_priority = 60;
   peers->force_sensor_ = std::make_unique<NetFtSim>(fc, source);
   if (!peers->force_sensor_->start(error)) throw InputError("sim peers: " + error);
   c.force_sensor.driver = "netft";

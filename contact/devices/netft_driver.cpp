@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "contact/devices/netft_xml.hpp"
+#include "contact/devices/thread_priority.hpp"
 
 namespace sram {
 namespace {
@@ -99,7 +100,10 @@ bool NetFtDriver::open(std::string& error, std::string& key) {
     break;
   }
   stop_ = false;
-  thread_ = std::thread([this] { receive_loop(); });
+  thread_ = std::thread([this] {
+    set_fifo_priority(config_.fifo_priority);
+    receive_loop();
+  });
   return true;
 }
 

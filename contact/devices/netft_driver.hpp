@@ -28,6 +28,7 @@ struct NetFtConfig {
   Eigen::Matrix3d sensor_to_tool_R = Eigen::Matrix3d::Identity();
   Eigen::Vector3d sensor_origin_in_tool_mm = Eigen::Vector3d::Zero();
   int timeout_ms = 500;                  // first record, HTTP
+  int fifo_priority = 0;                 // the receive thread's SCHED_FIFO priority when permitted (0: normal)
   std::string local_address = "0.0.0.0"; // where the PC binds (port chosen by the OS)
 };
 

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "contact/devices/netft_xml.hpp"
+#include "contact/devices/thread_priority.hpp"
 
 namespace sram {
 namespace {
@@ -56,7 +57,10 @@ bool NetFtSim::start(std::string& error) {
     for (int i = 0; i < 400 && !http_->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   stop_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    set_fifo_priority(config_.fifo_priority);
+    run();
+  });
   return true;
 }
 

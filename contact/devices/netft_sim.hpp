@@ -37,6 +37,7 @@ struct NetFtSimConfig {
   double counts_per_force = 1e6;
   double counts_per_torque = 1e6;
   std::string http_body;           // served instead of netftapi2.xml when set (tests: another protocol)
+  int fifo_priority = 0;           // the RDT thread's SCHED_FIFO priority when permitted (simulated hardware)
 };
 
 enum class NetFtFault {

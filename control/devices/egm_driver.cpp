@@ -1,5 +1,7 @@
 #include "control/devices/egm_driver.hpp"
 
+#include "contact/devices/thread_priority.hpp"
+
 #include <chrono>
 #include <cmath>
 
@@ -71,7 +73,10 @@ bool EgmDriver::wait_first(std::string& error, std::string& key) {
     break;
   }
   stop_ = false;
-  thread_ = std::thread([this] { receive_loop(); });
+  thread_ = std::thread([this] {
+    set_fifo_priority(config_.fifo_priority);
+    receive_loop();
+  });
   return true;
 }
 

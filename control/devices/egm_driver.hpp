@@ -25,6 +25,7 @@ struct EgmConfig {
   int timeout_ms = 100;                   // open(): first EgmRobot; the loop: robot silent
   double cycle_ms = 4;
   double late_reply_ms = 2;               // a reply later than this after its EgmRobot is late
+  int fifo_priority = 0;                  // the receive thread's SCHED_FIFO priority when permitted (0: normal)
 };
 
 class EgmDriver final : public Robot {

@@ -1,5 +1,7 @@
 #include "control/devices/egm_sim.hpp"
 
+#include "contact/devices/thread_priority.hpp"
+
 #include <time.h>
 
 #include <chrono>
@@ -35,7 +37,10 @@ bool EgmSim::start(std::string& error) {
   }
   if (!socket_.bind(config_.address, 0, error)) return false;
   stop_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    set_fifo_priority(config_.fifo_priority);
+    run();
+  });
   return true;
 }
 

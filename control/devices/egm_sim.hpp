@@ -26,6 +26,7 @@ struct EgmSimConfig {
   egm::Pose start;                      // where the tool is at power-on
   double feedback_noise_mm = 0;         // std of the reported x and y (the paper's S_i); 0: exact
   unsigned noise_seed = 1;
+  int fifo_priority = 0;                // the peer thread's SCHED_FIFO priority when permitted (simulated hardware)
 };
 
 enum class EgmFault {
