@@ -88,6 +88,9 @@ struct JobRunner::Impl {
   void finish_summary();
   void tick(std::unique_lock<std::mutex>& lock);
   void loop();
+  JobStatus snapshot() const;   // the lock held
+  size_t notified_states = 0, notified_faults = 0;
+  double last_progress = -1;
 };
 
 CommandAnswer JobRunner::Impl::apply(PackmlCommand c, uint64_t id, const char* detail) {
@@ -339,6 +342,19 @@ void JobRunner::Impl::loop() {
   std::unique_lock<std::mutex> lock(mu);
   while (!quit) {
     tick(lock);
+    if (options.on_progress && !busy) {
+      const double tn = now();
+      const bool news = states.size() != notified_states || faults.size() != notified_faults;
+      if (news || (running && tn - last_progress >= options.progress_period_s)) {
+        notified_states = states.size();
+        notified_faults = faults.size();
+        last_progress = tn;
+        const JobStatus st = snapshot();
+        lock.unlock();
+        options.on_progress(st);
+        lock.lock();
+      }
+    }
     changed.wait_for(lock, std::chrono::milliseconds(5));
   }
 }
@@ -489,6 +505,11 @@ CommandAnswer JobRunner::command(const std::string& name, uint64_t id) {
 
 JobStatus JobRunner::status() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
+  return impl_->snapshot();
+}
+
+JobStatus JobRunner::Impl::snapshot() const {
+  const Impl* impl_ = this;
   JobStatus st;
   st.state = impl_->sm.state();
   st.allowed = impl_->sm.allowed();

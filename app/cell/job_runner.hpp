@@ -50,12 +50,20 @@ namespace sram::app {
 /// Opens the cell's devices for a job; throws InputError naming the device and key on failure.
 using DeviceFactory = std::function<CellDevices(const Scenario& job)>;
 
+struct JobStatus;
+
 struct JobRunnerOptions {
   std::string out_dir = "runs/job";      // dataset (out_dir/dataset), summary.json, fig6/fig7.png
   bool figures = true;                   // fig6.png / fig7.png (simulated cells: they need the truth)
   int fifo_priority = 80;                // the loop thread's SCHED_FIFO priority (0: do not ask)
   double rest_s = 0.1;                   // the command unchanged this long: the robot is at rest
   double act_timeout_s = 5.0;            // an acting state that does not finish: completed anyway, said so
+  /// Progress for a screen or a push channel: called on the runner's job thread (never the control
+  /// loop's, never under the runner's lock) at once after each transition or fault and otherwise
+  /// every progress_period_s while the loop runs. It may call status() / command(); it should
+  /// return quickly (the job's acting states wait for it).
+  std::function<void(const JobStatus&)> on_progress;
+  double progress_period_s = 0.1;
 };
 
 /// The camera's seed, shown to the operator before a job starts. Units of the contract (mm, deg).

@@ -6,6 +6,7 @@
 // The operator-command and estimator tests use the in-process twins.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -44,13 +45,22 @@ struct Cell {
   std::shared_ptr<ProtocolSimHandles> peers = std::make_shared<ProtocolSimHandles>();
   std::unique_ptr<JobRunner> runner;
   std::string out;
+  // What the progress callback saw (the job thread writes, the test reads).
+  std::shared_ptr<std::atomic<int>> progress_calls = std::make_shared<std::atomic<int>>(0);
+  std::shared_ptr<std::atomic<int>> progress_state = std::make_shared<std::atomic<int>>(-1);
 };
 
-JobRunnerOptions test_options(const std::string& out) {
+JobRunnerOptions test_options(const Cell& c) {
   JobRunnerOptions o;
-  o.out_dir = out;
+  o.out_dir = c.out;
   o.figures = false;
   o.fifo_priority = 0;
+  auto calls = c.progress_calls;
+  auto state = c.progress_state;
+  o.on_progress = [calls, state](const JobStatus& s) {
+    ++*calls;
+    *state = static_cast<int>(s.state);
+  };
   return o;
 }
 
@@ -70,7 +80,7 @@ Cell make_protocol_cell(const std::string& name) {
         so.on_created = [handles](const ProtocolSimHandles& h) { *handles = h; };
         return protocol_sim_cell(job, so);
       },
-      test_options(c.out));
+      test_options(c));
   c.runner->load_job(kJob);
   return c;
 }
@@ -79,7 +89,7 @@ Cell make_cell(const std::string& name, const std::vector<std::string>& sets = {
   Cell c;
   c.out = (fs::temp_directory_path() / ("sram_job_runner_" + name)).string();
   fs::remove_all(c.out);
-  const JobRunnerOptions o = test_options(c.out);
+  const JobRunnerOptions o = test_options(c);
   auto faults = c.faults;
   c.runner = std::make_unique<JobRunner>(
       [faults](const Scenario& job) {
@@ -218,6 +228,9 @@ void expect_abort(Cell& c, FaultCode code) {
   EXPECT_EQ(f->effect, "abort");
   expect_complete_recording(c, *f);
   EXPECT_EQ(c.runner->summary()["final_state"], "Aborted");
+  // The progress callback followed the job to its end (every 0.1 s and at each transition).
+  EXPECT_TRUE(wait_until([&] { return *c.progress_state == static_cast<int>(PackmlState::Aborted); }, 2));
+  EXPECT_GT(c.progress_calls->load(), 10);
   // The retract: the last commanded point lies retract_distance (5 mm) back from where it was.
   const auto path = read_rows(c.out + "/dataset/path/data.csv");
   size_t retract_rows = 0;
