@@ -1,5 +1,7 @@
 #include "control/devices/egm_driver.hpp"
 
+#include "contact/devices/thread_priority.hpp"
+
 #include <chrono>
 #include <cmath>
 
@@ -71,7 +73,10 @@ bool EgmDriver::wait_first(std::string& error, std::string& key) {
     break;
   }
   stop_ = false;
-  thread_ = std::thread([this] { receive_loop(); });
+  thread_ = std::thread([this] {
+    set_fifo_priority(config_.fifo_priority);
+    receive_loop();
+  });
   return true;
 }
 
@@ -118,6 +123,8 @@ void EgmDriver::handle(const uint8_t* data, long n, const sockaddr_in& from) {
   reply.planned.position_mm = has_command_ ? command_.position_mm : fb.position_mm;
   reply.planned.orientation = has_command_ ? command_.orientation : fb.orientation;
   std::string bytes = egm::encode_sensor(reply);
+  const double delay_ms = reply_delay_ms_.load(std::memory_order_relaxed);
+  if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(delay_ms));
   // The controller's address and the port it sent from: EGM answers to the sender.
   if (socket_.send_to(bytes.data(), bytes.size(), from)) replies_.fetch_add(1, std::memory_order_relaxed);
   if (now_ns() - t_rx > static_cast<int64_t>(config_.late_reply_ms * 1e6)) late_.fetch_add(1, std::memory_order_relaxed);
