@@ -175,7 +175,7 @@ if(web_test_srcs)
   if(SRAM_SANITIZE STREQUAL "thread")  # server threads: part of the TSan stage (not the browser test)
     gtest_discover_tests(test_web DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 1800 LABELS threads)
   else()
-    gtest_discover_tests(test_web DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+    gtest_discover_tests(test_web DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS threads)
   endif()
   add_test(NAME web_browser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/web/browser_test.py
            --sram $<TARGET_FILE:sram> --source ${CMAKE_CURRENT_SOURCE_DIR})

@@ -453,6 +453,24 @@ bool JobRunner::accept_seed(std::string* reason) {
   return true;
 }
 
+bool JobRunner::accept_seed(const LocateReport& seed, const cv::Mat& image, std::string* reason) {
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    std::string why;
+    if (!impl_->setup) why = "no job loaded";
+    else if (!seed.ok) why = "the seed is not usable: " + seed.error;
+    else if (impl_->running || impl_->busy) why = "the job is running";
+    if (!why.empty()) {
+      if (reason) *reason = why;
+      return false;
+    }
+    impl_->located = seed;
+    impl_->have_located = true;
+    impl_->frame = image;
+  }
+  return accept_seed(reason);
+}
+
 void JobRunner::accept_config_prior() {
   std::lock_guard<std::mutex> lock(impl_->mu);
   if (!impl_->setup) throw InputError("accept prior: no job loaded");

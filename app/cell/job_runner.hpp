@@ -138,6 +138,10 @@ class JobRunner {
   bool accept_seed(std::string* reason = nullptr);
   /// The job's own prior (prior.rho0 / prior.P0_sigma) instead of the camera.
   void accept_config_prior();
+  /// A seed the caller located itself (the operator app locates on the frame it shows and lets the
+  /// operator pick one candidate of an ambiguous result); `image` goes into the dataset's cam0.
+  /// False (with reason) when `seed.ok` is not set, no job is loaded or the job is running.
+  bool accept_seed(const LocateReport& seed, const cv::Mat& image, std::string* reason = nullptr);
 
   /// A PackML command with the sender's id (0: none). Never blocks on the loop.
   CommandAnswer command(PackmlCommand c, uint64_t id);

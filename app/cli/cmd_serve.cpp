@@ -1,5 +1,5 @@
-// sram serve [CELL.yaml] [--bind HOST:PORT]: the operator web app (app/web/). Without a cell file
-// it serves the simulated cell. `sram serve --add-user NAME --role ROLE --users FILE` adds a user
+// sram serve [CELL.yaml] [--bind HOST:PORT]: the operator web app (app/web/) on the cell runtime's
+// job runner. Without a cell file it serves the simulated cell (the runtime's in-process twins). `sram serve --add-user NAME --role ROLE --users FILE` adds a user
 // (password read from stdin) and exits.
 #include <csignal>
 #include <cstdio>
@@ -9,7 +9,8 @@
 
 #include "app/cli/commands.hpp"
 #include "app/web/auth.hpp"
-#include "app/web/sim_cell.hpp"
+#include "app/cell/job_cell.hpp"
+#include "app/web/runtime_cell.hpp"
 #include "app/web/web_server.hpp"
 #include "registration/error.hpp"
 
@@ -53,10 +54,10 @@ void add_serve_command(CLI::App& app) {
   cmd->add_option("--db", a->db, "SQLite database (default WORK/sram.db)");
   cmd->add_option("--work", a->work, "Folder for uploads, calibration and job runs");
   cmd->add_option("--assets", a->assets, "Web assets folder (app/web with static/ and node_modules/)");
-  cmd->add_option("--scenario", a->scenario, "Scenario the recipes override (default data/scenarios/paper.yaml)");
+  cmd->add_option("--scenario,--job", a->scenario, "JOB.yaml the recipes override (default data/jobs/paper.yaml)");
   cmd->add_option("--parts", a->parts, "Folder of DXF parts offered in the Job view (default data/parts)");
-  cmd->add_option("--speed", a->speed, "Simulated cell: job time per wall time")->check(CLI::Range(0.1, 100.0));
-  cmd->add_flag("--no-record", a->no_record, "Simulated cell: do not record datasets of finished jobs");
+  cmd->add_option("--speed", a->speed, "Job time per wall time: only 1 (the cell runtime runs in real time)");
+  cmd->add_flag("--no-record", a->no_record, "No figures and no sram evaluate of finished jobs (the dataset is always recorded)");
   cmd->add_option("--cert", a->cert, "TLS certificate (PEM); with --key serves HTTPS");
   cmd->add_option("--key", a->key, "TLS private key (PEM)");
   cmd->add_option("--add-user", a->add_user, "Add a user to --users (password from stdin) and exit");
@@ -86,9 +87,9 @@ void add_serve_command(CLI::App& app) {
       std::printf("%s: added %s (%s)\n", a->users.c_str(), a->add_user.c_str(), web::role_name(role));
       return;
     }
-    if (!a->cell.empty())
-      throw InputError(a->cell + ": cell files need the cell runtime (issue 9), which is not in this build; "
-                                 "run `sram serve` without a cell file for the simulated cell");
+    if (a->speed != 1.0)
+      throw InputError("--speed " + std::to_string(a->speed) +
+                       ": the cell runtime runs jobs in real time; only --speed 1 is accepted");
     web::WebConfig wc;
     const auto colon = a->bind.rfind(':');
     if (colon == std::string::npos) throw InputError("--bind " + a->bind + ": expected HOST:PORT");
@@ -114,11 +115,12 @@ void add_serve_command(CLI::App& app) {
     wc.cert_file = a->cert;
     wc.key_file = a->key;
 
-    web::SimCellConfig sc;
-    sc.base_scenario = a->scenario.empty() ? source + "/data/scenarios/paper.yaml" : a->scenario;
+    web::RuntimeCellConfig sc;
+    sc.base_job = a->scenario.empty() ? source + "/data/jobs/paper.yaml" : a->scenario;
     sc.runs_dir = a->work;
-    sc.speed = a->speed;
     sc.record = !a->no_record;
+    // A cell file: its devices through the cell runtime (throws naming the file and key).
+    if (!a->cell.empty()) sc.factory = cell_factory(a->cell, CellFactoryChoice::Devices);
     // Signals go to the waiting main thread only (blocked before any thread starts).
     sigset_t sigs;
     sigemptyset(&sigs);
@@ -126,7 +128,7 @@ void add_serve_command(CLI::App& app) {
     sigaddset(&sigs, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
-    web::SimCell cell(sc);
+    web::RuntimeCell cell(sc);
     wc.fault_injector = [&cell](const std::string& code) { cell.inject_fault(code); };
     std::unique_ptr<web::WebServer> server;
     try {
@@ -135,8 +137,8 @@ void add_serve_command(CLI::App& app) {
     } catch (const std::runtime_error& e) {
       throw InputError(e.what());
     }
-    std::printf("sram serve: listening on %s://%s:%d/ (simulated cell%s)\n", wc.cert_file.empty() ? "http" : "https",
-                wc.host.c_str(), server->port(), wc.users.empty() ? ", no login: local use only" : "");
+    std::printf("sram serve: listening on %s://%s:%d/ (%s%s)\n", wc.cert_file.empty() ? "http" : "https",
+                wc.host.c_str(), server->port(), a->cell.empty() ? "simulated cell" : a->cell.c_str(), wc.users.empty() ? ", no login: local use only" : "");
     std::fflush(stdout);
     int sig = 0;
     sigwait(&sigs, &sig);

@@ -124,6 +124,11 @@ std::optional<Session> SessionStore::find(const std::string& token) {
   return it->second;
 }
 
+void SessionStore::remove_user(const std::string& user) {
+  std::lock_guard<std::mutex> lock(m_);
+  for (auto it = sessions_.begin(); it != sessions_.end();) it = it->second.user == user ? sessions_.erase(it) : std::next(it);
+}
+
 void SessionStore::remove(const std::string& token) {
   std::lock_guard<std::mutex> lock(m_);
   sessions_.erase(token);

@@ -45,6 +45,8 @@ class SessionStore {
   Session create(const std::string& user, Role role);
   std::optional<Session> find(const std::string& token);   // refreshes the expiry
   void remove(const std::string& token);
+  /// Ends every session of `user` (removed, or role or password changed).
+  void remove_user(const std::string& user);
 
  private:
   std::mutex m_;

@@ -20,7 +20,8 @@ namespace sram::web {
 /// One snapshot of the running job, published by the control loop (plain data, copied by value).
 struct Telemetry {
   uint64_t sample_seq = 0;       // counts loop publications
-  int64_t sample_wall_ns = 0;    // system_clock time of the sensor sample this snapshot holds
+  int64_t sample_mono_ns = 0;    // CLOCK_MONOTONIC stamp of the force sample this snapshot holds
+  int64_t sample_wall_ns = 0;    // the same instant on the system clock (for browsers)
   double t_s = 0;                // job time
   double force_N = 0, force_desired_N = 0;  // measured normal force, f_d
   double sigma_a_mm = 0, gamma_a = 1;       // Eq. 18, Eq. 20

@@ -159,7 +159,8 @@ void EventHub::poll_loop() {
     const auto now0 = std::chrono::steady_clock::now();
     if (now0 >= next_telemetry && cell_.telemetry(t)) {
       next_telemetry = now0 + std::chrono::milliseconds(20);
-      json d = {{"sample_seq", t.sample_seq}, {"sample_wall_ms", t.sample_wall_ns * 1e-6}, {"t_s", t.t_s},
+      json d = {{"sample_seq", t.sample_seq}, {"sample_wall_ms", t.sample_wall_ns * 1e-6},
+                {"sample_mono_ns", t.sample_mono_ns}, {"t_s", t.t_s},
                 {"force_N", t.force_N}, {"force_desired_N", t.force_desired_N}, {"sigma_a_mm", t.sigma_a_mm},
                 {"gamma_a", t.gamma_a}, {"rho", t.rho}, {"sigma", t.sigma}, {"correction_mm", t.correction_mm},
                 {"tool", t.tool_xy}, {"command", t.command_xy}, {"path", t.path_xy}, {"progress", t.progress},

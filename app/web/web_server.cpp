@@ -105,7 +105,8 @@ bool is_loopback(const std::string& host) {
   return false;
 }
 
-WebServer::WebServer(WebConfig config, CellService& cell) : config_(std::move(config)), cell_(cell) {
+WebServer::WebServer(WebConfig config, CellService& cell)
+    : config_(std::move(config)), cell_(cell), logins_(!config_.users.empty()) {
   if (!is_loopback(config_.host) && config_.users.empty())
     throw std::runtime_error("--bind " + config_.host +
                              ": binding to a non-loopback address requires configured users (--users FILE; "
@@ -131,6 +132,9 @@ WebServer::WebServer(WebConfig config, CellService& cell) : config_(std::move(co
   // Each open event stream holds a worker; 5 browsers on a panel and tablets fit easily.
   server_->new_task_queue = [] { return new httplib::ThreadPool(48); };
   server_->set_payload_max_length(config_.max_calib_bytes);
+  // Event-stream messages are small writes with no reply from the browser: with Nagle's algorithm
+  // each waits for the ACK of the previous one, which the browser delays (40 ms and more).
+  server_->set_tcp_nodelay(true);
   server_->set_read_timeout(10, 0);
   server_->set_write_timeout(5, 0);
   hub_ = std::make_unique<EventHub>(cell_, [this] { return snapshot(); });
@@ -178,7 +182,7 @@ bool WebServer::authorise(const httplib::Request& req, httplib::Response& res, R
     send_error(res, 403, "cross-origin request refused");
     return false;
   }
-  if (config_.users.empty()) {
+  if (!logins_) {
     who = {"local", Role::Admin, local_csrf_};
   } else {
     const auto s = sessions_.find(cookie_value(req, kCookie));
@@ -310,7 +314,7 @@ void WebServer::routes() {
 
   // Session.
   s.Get("/api/session", [this](const httplib::Request& req, httplib::Response& res) {
-    if (config_.users.empty()) {
+    if (!logins_) {
       send_json(res, {{"user", "local"}, {"role", "admin"}, {"csrf", local_csrf_}, {"login_required", false}});
       return;
     }
@@ -330,9 +334,12 @@ void WebServer::routes() {
       return send_error(res, 400, e.what());
     }
     const std::string user = b.value("user", ""), password = b.value("password", "");
-    const User* found = nullptr;
-    for (const auto& u : config_.users)
-      if (u.name == user) found = &u;
+    std::optional<User> found;
+    {
+      std::lock_guard<std::mutex> lock(users_m_);
+      for (const auto& u : config_.users)
+        if (u.name == user) found = u;
+    }
     // Verify even for an unknown user, so that the answer takes the same time.
     static const std::string dummy = hash_password(random_hex(16));
     const bool ok = verify_password(found ? found->password_hash : dummy, password) && found;
@@ -347,27 +354,7 @@ void WebServer::routes() {
     sessions_.remove(cookie_value(req, kCookie));
     return json{{"ok", true}};
   });
-  post("/api/users", Role::Admin, [this](const httplib::Request& req, const Caller&) {
-    const json b = body_json(req);
-    User u;
-    u.name = b.value("name", "");
-    if (u.name.empty() || u.name.size() > 64) throw FieldErrors("name", "1 to 64 characters");
-    try {
-      u.role = parse_role(b.value("role", ""));
-    } catch (const std::invalid_argument& e) {
-      throw FieldErrors("role", e.what());
-    }
-    const std::string pw = b.value("password", "");
-    if (pw.size() < 10) throw FieldErrors("password", "at least 10 characters");
-    u.password_hash = hash_password(pw);
-    std::lock_guard<std::mutex> lock(users_m_);
-    if (config_.users.empty()) throw FieldErrors("name", "no users file: the server runs without logins");
-    for (auto& x : config_.users)
-      if (x.name == u.name) throw FieldErrors("name", "user exists");
-    config_.users.push_back(u);
-    if (!config_.users_file.empty()) save_users(config_.users_file, config_.users);
-    return json{{"name", u.name}, {"role", role_name(u.role)}};
-  });
+  user_routes();
 
   // Event stream.
   s.Get("/api/events", [this](const httplib::Request& req, httplib::Response& res) {
@@ -669,6 +656,109 @@ void WebServer::routes() {
     return json{{"tool.stiffness_N_per_m", fit.k_N_per_m}, {"tool.stiffness_error", fit.relative_error()},
                 {"sigma_k_N_per_m", fit.sigma_k_N_per_m}, {"offset_N", fit.offset_N}, {"residual_rms_N", fit.residual_rms_N},
                 {"points", fit.n}};
+  });
+}
+
+}  // namespace sram::web
+
+namespace sram::web {
+
+// Users page (admins): list, add, remove, set role, reset password. Every change is saved to the
+// users file and ends the sessions of the user changed (they log in again with the new role or
+// password). The last admin cannot be removed or demoted, so the server always has one.
+void WebServer::user_routes() {
+  auto user_json = [](const User& u) { return json{{"name", u.name}, {"role", role_name(u.role)}}; };
+  auto find = [this](const std::string& name) -> User& {  // users_m_ held
+    for (auto& u : config_.users)
+      if (u.name == name) return u;
+    throw HttpError(404, "no user '" + name + "'");
+  };
+  auto admins = [this] {
+    int n = 0;
+    for (const auto& u : config_.users) n += u.role == Role::Admin;
+    return n;
+  };
+  auto save = [this] {
+    if (!config_.users_file.empty()) save_users(config_.users_file, config_.users);
+  };
+  auto password_of = [](const json& b) {
+    const std::string pw = b.value("password", "");
+    if (pw.size() < 10 || pw.size() > 1024) throw FieldErrors("password", "10 to 1024 characters");
+    return hash_password(pw);  // outside users_m_: it takes a fraction of a second
+  };
+  auto need_logins = [this] {
+    if (!logins_) throw FieldErrors("name", "no users file: the server runs without logins (sram serve --users FILE)");
+  };
+  server_->Get("/api/users", [this, user_json](const httplib::Request& req, httplib::Response& res) {
+    Caller who;
+    if (!authorise(req, res, Role::Admin, false, who)) return;
+    json list = json::array();
+    std::lock_guard<std::mutex> lock(users_m_);
+    for (const auto& u : config_.users) list.push_back(user_json(u));
+    send_json(res, list);
+  });
+  post("/api/users", Role::Admin, [=](const httplib::Request& req, const Caller&) {
+    need_logins();
+    const json b = body_json(req);
+    User u;
+    u.name = b.value("name", "");
+    if (u.name.empty() || u.name.size() > 64 || u.name.find_first_of(" :\"'\n\r\t") != std::string::npos)
+      throw FieldErrors("name", "1 to 64 characters, no spaces, quotes or colons");
+    try {
+      u.role = parse_role(b.value("role", ""));
+    } catch (const std::invalid_argument& e) {
+      throw FieldErrors("role", e.what());
+    }
+    u.password_hash = password_of(b);
+    std::lock_guard<std::mutex> lock(users_m_);
+    for (auto& x : config_.users)
+      if (x.name == u.name) throw FieldErrors("name", "user exists");
+    config_.users.push_back(u);
+    save();
+    return user_json(u);
+  });
+  post("/api/users/remove", Role::Admin, [=](const httplib::Request& req, const Caller& who) {
+    need_logins();
+    const std::string name = body_json(req).value("name", "");
+    std::lock_guard<std::mutex> lock(users_m_);
+    User& u = find(name);
+    if (u.name == who.user) throw FieldErrors("name", "you cannot remove yourself");
+    if (u.role == Role::Admin && admins() <= 1) throw FieldErrors("name", "the last admin cannot be removed");
+    config_.users.erase(std::remove_if(config_.users.begin(), config_.users.end(),
+                                       [&](const User& x) { return x.name == name; }),
+                        config_.users.end());
+    save();
+    sessions_.remove_user(name);
+    return json{{"removed", name}};
+  });
+  post("/api/users/role", Role::Admin, [=](const httplib::Request& req, const Caller&) {
+    need_logins();
+    const json b = body_json(req);
+    Role role;
+    try {
+      role = parse_role(b.value("role", ""));
+    } catch (const std::invalid_argument& e) {
+      throw FieldErrors("role", e.what());
+    }
+    std::lock_guard<std::mutex> lock(users_m_);
+    User& u = find(b.value("name", ""));
+    if (u.role == Role::Admin && role != Role::Admin && admins() <= 1)
+      throw FieldErrors("role", "the last admin cannot be demoted");
+    u.role = role;
+    save();
+    sessions_.remove_user(u.name);
+    return user_json(u);
+  });
+  post("/api/users/password", Role::Admin, [=](const httplib::Request& req, const Caller&) {
+    need_logins();
+    const json b = body_json(req);
+    const std::string hash = password_of(b);
+    std::lock_guard<std::mutex> lock(users_m_);
+    User& u = find(b.value("name", ""));
+    u.password_hash = hash;
+    save();
+    sessions_.remove_user(u.name);
+    return json{{"name", u.name}, {"password", "reset"}};
   });
 }
 

@@ -28,7 +28,7 @@ class Store;
 struct WebConfig {
   std::string host = "127.0.0.1";   // bind address; anything but loopback requires users
   int port = 8080;                   // 0: the OS picks one (port() tells it)
-  std::vector<User> users;           // none: no login on loopback (the local user is admin)
+  std::vector<User> users;           // none: no login on loopback (the local user is admin); guarded by the server
   std::string users_file;            // where admins' changes to users are saved ("" = not saved)
   std::string db_path = "runs/web/sram.db";
   std::string assets_dir;            // app/web (static/ and node_modules/uplot/dist/)
@@ -67,6 +67,7 @@ class WebServer {
     std::string csrf;
   };
   void routes();
+  void user_routes();
   /// The caller's session, or an error response (401/403) already set.
   bool authorise(const httplib::Request& req, httplib::Response& res, Role min_role, bool state_change, Caller& who);
   bool origin_ok(const httplib::Request& req) const;
@@ -83,6 +84,7 @@ class WebServer {
   std::unique_ptr<Store> store_;
   std::unique_ptr<EventHub> hub_;
   SessionStore sessions_;
+  const bool logins_;                 // users configured: every request needs a session
   std::string local_csrf_;            // the implicit local session's token (no users configured)
   std::mutex users_m_;
   std::mutex job_m_;

@@ -109,6 +109,7 @@ void ControlCycle::ingest(int64_t now_ns) {
   if (ch_.telemetry) {
     TelemetrySnapshot& t = ch_.telemetry->back();
     t.t_s = current_.t_s;
+    t.force_stamp_ns = force_.stamp_ns;
     t.normal_force_N = f_n;
     t.force_desired_N = config_.force_desired_N;
     t.sigma_a_mm = sigma_a_;

@@ -10,6 +10,7 @@ namespace sram {
 
 struct TelemetrySnapshot {
   double t_s = 0;                    // job time of the path sample commanded
+  int64_t force_stamp_ns = 0;        // the force sample's stamp (CLOCK_MONOTONIC on a live cell)
   double normal_force_N = 0;         // measured f = -F . u_n
   double force_desired_N = 0;        // f_d
   double sigma_a_mm = 0, gamma_a = 1;  // Eq. 18 / Eq. 20

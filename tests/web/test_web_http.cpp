@@ -1,5 +1,5 @@
 // HTTP-level tests of `sram serve`: a real server on 127.0.0.1 (OS-chosen port), the simulated
-// cell, a real SQLite file and cpp-httplib's client. Every refusal the issue lists is checked.
+// cell on the cell runtime (JobRunner, in-process twins), a real SQLite file and cpp-httplib's client. Every refusal the issue lists is checked.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,8 +9,9 @@
 #include <thread>
 
 #include "app/web/auth.hpp"
-#include "app/web/sim_cell.hpp"
+#include "app/web/runtime_cell.hpp"
 #include "app/web/store.hpp"
+#include "control/runtime/clock.hpp"
 #include "app/web/web_server.hpp"
 
 #include <httplib.h>  // last: its <resolv.h> defines `_res`, which breaks Eigen
@@ -44,21 +45,25 @@ std::string percent_encoded(const std::string& s) {
   return out;
 }
 
+RuntimeCellConfig cell_config(const std::string& runs) {
+  RuntimeCellConfig sc;
+  sc.base_job = std::string(SRAM_SOURCE_DIR) + "/data/jobs/paper.yaml";
+  sc.runs_dir = runs;
+  sc.fifo_priority = 0;
+  return sc;
+}
+
 struct Fixture : ::testing::Test {
   fs::path work;
-  std::unique_ptr<SimCell> cell;
+  std::unique_ptr<RuntimeCell> cell;
   std::unique_ptr<WebServer> server;
 
-  void start(bool with_users, size_t max_part_bytes = 2u << 20, double speed = 1.0) {
+  void start(bool with_users, size_t max_part_bytes = 2u << 20) {
     work = fs::temp_directory_path() / ("sram_web_test_" + std::to_string(::getpid()) + "_" +
                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(work);
     fs::create_directories(work);
-    SimCellConfig sc;
-    sc.base_scenario = std::string(SRAM_SOURCE_DIR) + "/data/scenarios/paper.yaml";
-    sc.runs_dir = (work / "runs").string();
-    sc.speed = speed;
-    cell = std::make_unique<SimCell>(sc);
+    cell = std::make_unique<RuntimeCell>(cell_config((work / "runs").string()));
     WebConfig wc;
     wc.port = 0;
     if (with_users) wc.users = test_users();
@@ -113,9 +118,7 @@ TEST(WebConfig, LoopbackAddresses) {
 }
 
 TEST_F(Fixture, NonLoopbackBindWithoutUsersIsRefusedBeforeBinding) {
-  SimCellConfig sc;
-  sc.base_scenario = std::string(SRAM_SOURCE_DIR) + "/data/scenarios/paper.yaml";
-  SimCell c(sc);
+  RuntimeCell c(cell_config((fs::temp_directory_path() / "sram_web_nonloopback").string()));
   WebConfig wc;
   wc.host = "0.0.0.0";
   wc.assets_dir = std::string(SRAM_SOURCE_DIR) + "/app/web";
@@ -296,11 +299,22 @@ TEST_F(Fixture, BadRecipeGetsItsFieldsError) {
 TEST_F(Fixture, RepeatedCommandIdIsHarmless) {
   start(false);
   const auto s = std::make_pair(std::string(), json::parse(client().Get("/api/session")->body)["csrf"].get<std::string>());
+  // The acting states (Aborting, Clearing) are completed by the runner's thread: wait for the next state.
+  auto reach = [&](const std::string& want) {
+    std::string st;
+    for (int i = 0; i < 400 && st != want; ++i) {
+      st = json::parse(client().Get("/api/status")->body)["status"]["state"];
+      if (st != want) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return st;
+  };
   auto a = post("/api/command", {{"name", "abort"}, {"id", "same-id"}}, s);
   ASSERT_EQ(a->status, 200) << a->body;
-  EXPECT_EQ(json::parse(a->body)["state"], "Aborted");
+  EXPECT_EQ(json::parse(a->body)["state"], "Aborting");
+  EXPECT_EQ(reach("Aborted"), "Aborted");
   auto clear = post("/api/command", {{"name", "clear"}, {"id", "clear-1"}}, s);
   ASSERT_EQ(clear->status, 200);
+  EXPECT_EQ(reach("Stopped"), "Stopped");
   auto again = post("/api/command", {{"name", "abort"}, {"id", "same-id"}}, s);
   ASSERT_EQ(again->status, 200);
   const json j = json::parse(again->body);
@@ -311,13 +325,15 @@ TEST_F(Fixture, RepeatedCommandIdIsHarmless) {
   EXPECT_EQ(post("/api/command", {{"name", "abort"}}, s)->status, 400);  // no id
 }
 
-// The whole job over HTTP at 20x speed: load, locate, accept (Idle), start, Execute, Complete,
+// The whole job over HTTP through the cell runtime, in real time (~35 s): load, locate, accept (Idle), start, Execute, Complete,
 // a history row with a dataset and its evaluation; the event stream shows it all in order.
 TEST_F(Fixture, WholeJobOverHttpWithEventStream) {
-  start(false, 2u << 20, 20.0);
+  start(false);
   auto c = client();
   const auto s = std::make_pair(std::string(), json::parse(c.Get("/api/session")->body)["csrf"].get<std::string>());
   std::vector<json> events;
+  std::vector<double> latency_ms;   // telemetry: receipt minus the force sample's CLOCK_MONOTONIC stamp
+  std::vector<int64_t> video_ns;    // receipt of each camera frame
   std::mutex em;
   std::atomic<bool> done{false};
   std::thread reader([&] {
@@ -339,8 +355,18 @@ TEST_F(Fixture, WholeJobOverHttpWithEventStream) {
           if (line.rfind("data: ", 0) == 0) dat = line.substr(6);
           pos = nl + 1;
         }
-        if (event.empty() || event == "video") continue;
+        if (event.empty()) continue;
+        const int64_t now = sram::monotonic_ns();
+        if (event == "video") {
+          std::lock_guard<std::mutex> lock(em);
+          video_ns.push_back(now);
+          continue;
+        }
         json j = json::parse(dat);
+        if (event == "telemetry") {
+          std::lock_guard<std::mutex> lock(em);
+          latency_ms.push_back((now - j["sample_mono_ns"].get<int64_t>()) * 1e-6);
+        }
         j["_event"] = event;
         std::lock_guard<std::mutex> lock(em);
         events.push_back(j);
@@ -361,15 +387,19 @@ TEST_F(Fixture, WholeJobOverHttpWithEventStream) {
   EXPECT_EQ(json::parse(c.Get("/api/status")->body)["status"]["state"], "Idle");
   ASSERT_EQ(post("/api/command", {{"name", "start"}, {"id", "start-1"}}, s)->status, 200);
   std::string state;
-  for (int i = 0; i < 600 && state != "Complete"; ++i) {
+  for (int i = 0; i < 1200 && state != "Complete"; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     state = json::parse(c.Get("/api/status")->body)["status"]["state"];
   }
   ASSERT_EQ(state, "Complete");
+  json hist;  // the row follows `sram evaluate` of the recorded dataset
+  for (int i = 0; i < 600 && hist.empty(); ++i) {
+    hist = json::parse(c.Get("/api/history")->body);
+    if (hist.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   done = true;
   reader.join();
-  const json hist = json::parse(c.Get("/api/history")->body);
   ASSERT_EQ(hist.size(), 1u);
   EXPECT_TRUE(hist[0]["converged"].get<bool>()) << hist[0].dump();
   EXPECT_EQ(hist[0]["operator"], "local");
@@ -400,9 +430,67 @@ TEST_F(Fixture, WholeJobOverHttpWithEventStream) {
   }
   EXPECT_GT(telemetry, 20);
   EXPECT_GE(heartbeats, 1);
+  // Measured, not a speed target (README): sensor sample -> this SSE client, and the frame rate.
+  std::sort(latency_ms.begin(), latency_ms.end());
+  ASSERT_FALSE(latency_ms.empty());
+  EXPECT_GE(latency_ms.front(), 0.0);  // the stamp is the sample's, on this machine's monotonic clock
+  const double p50 = latency_ms[latency_ms.size() / 2], p95 = latency_ms[latency_ms.size() * 95 / 100];
+  ASSERT_GE(video_ns.size(), 10u);
+  const double fps = (video_ns.size() - 1) / ((video_ns.back() - video_ns.front()) * 1e-9);
+  std::printf("[ measured ] telemetry latency sample -> SSE client: n %zu, p50 %.1f ms, p95 %.1f ms, max %.1f ms; "
+              "camera %.2f frames/s over %zu frames\n", latency_ms.size(), p50, p95, latency_ms.back(), fps, video_ns.size());
+  EXPECT_GT(fps, 1.0);
   const auto exec = std::find(states.begin(), states.end(), "Execute");
   ASSERT_NE(exec, states.end());
   EXPECT_NE(std::find(exec, states.end(), "Complete"), states.end());
+}
+
+// The Users page's API: admins only (operators and engineers are refused each action), CSRF like
+// every POST; a change ends the sessions of the user changed; the last admin stays.
+TEST_F(Fixture, UserManagementIsForAdminsOnly) {
+  start(true);
+  const auto op = login("olga", "operator-password");
+  const auto eng = login("erik", "engineer-password");
+  const auto admin = login("ada", "admin-password");
+  auto c = client();
+  const json add = {{"name", "nina"}, {"role", "operator"}, {"password", "nina-password"}};
+  for (const auto* s : {&op, &eng}) {
+    EXPECT_EQ(c.Get("/api/users", {{"Cookie", s->first}})->status, 403);
+    EXPECT_EQ(post("/api/users", add, *s)->status, 403);
+    EXPECT_EQ(post("/api/users/remove", {{"name", "olga"}}, *s)->status, 403);
+    EXPECT_EQ(post("/api/users/role", {{"name", "olga"}, {"role", "admin"}}, *s)->status, 403);
+    EXPECT_EQ(post("/api/users/password", {{"name", "ada"}, {"password", "taken-over-1"}}, *s)->status, 403);
+  }
+  EXPECT_EQ(c.Get("/api/users")->status, 401);  // no session at all
+  // The admin without the CSRF token is refused too.
+  auto no_csrf = c.Post("/api/users", {{"Cookie", admin.first}}, add.dump(), "application/json");
+  EXPECT_EQ(no_csrf->status, 403);
+  auto list = c.Get("/api/users", {{"Cookie", admin.first}});
+  ASSERT_EQ(list->status, 200);
+  EXPECT_EQ(json::parse(list->body).size(), 3u);
+  EXPECT_EQ(json::parse(list->body)[0].count("password_hash"), 0u);  // hashes never leave the server
+  // Add, log in, change the role (the session ends), reset the password, remove.
+  ASSERT_EQ(post("/api/users", add, admin)->status, 200);
+  EXPECT_EQ(post("/api/users", add, admin)->status, 400);  // exists
+  EXPECT_EQ(post("/api/users", {{"name", "x"}, {"role", "root"}, {"password", "0123456789"}}, admin)->status, 400);
+  EXPECT_EQ(post("/api/users", {{"name", "y"}, {"role", "operator"}, {"password", "short"}}, admin)->status, 400);
+  const auto nina = login("nina", "nina-password");
+  EXPECT_EQ(c.Get("/api/status", {{"Cookie", nina.first}})->status, 200);
+  ASSERT_EQ(post("/api/users/role", {{"name", "nina"}, {"role", "engineer"}}, admin)->status, 200);
+  EXPECT_EQ(c.Get("/api/status", {{"Cookie", nina.first}})->status, 401);
+  auto relog = c.Post("/api/login", json{{"user", "nina"}, {"password", "nina-password"}}.dump(), "application/json");
+  ASSERT_EQ(relog->status, 200);
+  EXPECT_EQ(json::parse(relog->body)["role"], "engineer");
+  ASSERT_EQ(post("/api/users/password", {{"name", "nina"}, {"password", "another-password"}}, admin)->status, 200);
+  EXPECT_EQ(c.Post("/api/login", json{{"user", "nina"}, {"password", "nina-password"}}.dump(), "application/json")->status, 401);
+  EXPECT_EQ(c.Post("/api/login", json{{"user", "nina"}, {"password", "another-password"}}.dump(), "application/json")->status, 200);
+  ASSERT_EQ(post("/api/users/remove", {{"name", "nina"}}, admin)->status, 200);
+  EXPECT_EQ(c.Post("/api/login", json{{"user", "nina"}, {"password", "another-password"}}.dump(), "application/json")->status, 401);
+  EXPECT_EQ(post("/api/users/remove", {{"name", "nobody"}}, admin)->status, 404);
+  // Not yourself, not the last admin.
+  EXPECT_EQ(post("/api/users/remove", {{"name", "ada"}}, admin)->status, 400);
+  EXPECT_EQ(post("/api/users/role", {{"name", "ada"}, {"role", "operator"}}, admin)->status, 400);
+  EXPECT_EQ(json::parse(c.Get("/api/users", {{"Cookie", admin.first}})->body).size(), 3u);
 }
 
 TEST(WebStore, HistoryCsvAndRecipesRoundTrip) {

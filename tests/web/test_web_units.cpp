@@ -1,62 +1,19 @@
-// The pieces under the server: the loop's latest-value slot, the event hub's per-client queues,
-// and upload names.
+// The pieces under the server: the event hub's per-client queues and upload names.
 #include <gtest/gtest.h>
 
 #include <thread>
 
 #include "app/web/event_hub.hpp"
-#include "app/web/latest_value.hpp"
-#include "app/web/sim_cell.hpp"
+#include "app/web/runtime_cell.hpp"
 #include "app/web/uploads.hpp"
 
 using namespace sram::web;
 
-TEST(LatestValue, NewestWinsAndNothingTwice) {
-  LatestValue<Telemetry> slot;
-  Telemetry t;
-  EXPECT_FALSE(slot.read(t));
-  for (int i = 1; i <= 3; ++i) {
-    Telemetry w;
-    w.sample_seq = i;
-    slot.publish(w);
-  }
-  ASSERT_TRUE(slot.read(t));
-  EXPECT_EQ(t.sample_seq, 3u);
-  EXPECT_FALSE(slot.read(t));
-}
-
-// One writer at full speed, one reader: every read is a whole value (all fields of one
-// publication), sequence numbers never go back. Run under ThreadSanitizer too.
-TEST(LatestValue, ConcurrentReadsAreWholeAndInOrder) {
-  LatestValue<Telemetry> slot;
-  constexpr uint64_t kN = 200000;
-  std::thread writer([&] {
-    for (uint64_t i = 1; i <= kN; ++i) {
-      Telemetry w;
-      w.sample_seq = i;
-      w.t_s = static_cast<double>(i);
-      for (double& r : w.rho) r = static_cast<double>(i);
-      slot.publish(w);
-    }
-  });
-  uint64_t last = 0, reads = 0;
-  while (last < kN) {
-    Telemetry t;
-    if (!slot.read(t)) continue;
-    ++reads;
-    ASSERT_GT(t.sample_seq, last);
-    ASSERT_EQ(t.t_s, static_cast<double>(t.sample_seq));
-    ASSERT_EQ(t.rho[3], static_cast<double>(t.sample_seq));
-    last = t.sample_seq;
-  }
-  writer.join();
-  EXPECT_GT(reads, 0u);
-}
-
 TEST(EventHub, StateMessagesInOrderAndASlowClientIsDroppedNotBlocking) {
-  SimCellConfig sc;
-  sc.base_scenario = std::string(SRAM_SOURCE_DIR) + "/data/scenarios/paper.yaml";
-  SimCell cell(sc);
+  RuntimeCellConfig sc;
+  sc.base_job = std::string(SRAM_SOURCE_DIR) + "/data/jobs/paper.yaml";
+  sc.fifo_priority = 0;
+  RuntimeCell cell(sc);
   EventHub hub(cell, [] { return nlohmann::json{{"hello", 1}}; }, 100);
   auto reader = hub.connect();
   auto sleeper = hub.connect();  // never reads

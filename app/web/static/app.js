@@ -45,6 +45,7 @@ function setSession(s) {
   $('who').textContent = s.user + ' (' + s.role + ')';
   $('logout').classList.toggle('hidden', !s.login_required);
   document.querySelectorAll('.engineer').forEach((e) => e.classList.toggle('hidden', s.role === 'operator'));
+  document.querySelectorAll('.admin').forEach((e) => e.classList.toggle('hidden', s.role !== 'admin' || !s.login_required));
 }
 function showLogin() { $('login').classList.remove('hidden'); }
 $('login-form').addEventListener('submit', async (ev) => {
@@ -66,7 +67,40 @@ function showView(v) {
   document.querySelectorAll('#tabs button').forEach((b) => b.classList.toggle('active', b.dataset.view === v));
   document.querySelectorAll('.view').forEach((s) => s.classList.toggle('hidden', s.id !== 'view-' + v));
   if (v === 'run') { resizePlots(); drawTop(); }
+  if (v === 'users') loadUsers();
 }
+
+// ---------- users (admins) ----------
+async function loadUsers() {
+  try { renderUsers(await api('GET', '/api/users')); } catch (e) { $('users-msg').textContent = e.message; }
+}
+function renderUsers(list) {
+  const roles = ['operator', 'engineer', 'admin'];
+  $('users-table').querySelector('tbody').innerHTML = list.map((u) => '<tr class="user-row" data-name="' + esc(u.name) + '"><td>' +
+    esc(u.name) + '</td><td>' + esc(u.role) + '</td><td><select class="u-role">' +
+    roles.map((r) => '<option' + (r === u.role ? ' selected' : '') + '>' + r + '</option>').join('') +
+    '</select> <button class="u-setrole">set</button></td><td><input class="u-pw" type="password" autocomplete="new-password"> ' +
+    '<button class="u-reset">reset</button></td><td><button class="u-remove">remove</button></td></tr>').join('');
+  $('users-table').querySelectorAll('tr.user-row').forEach((tr) => {
+    const name = tr.dataset.name;
+    const act = async (path, body, what) => {
+      try { await api('POST', path, Object.assign({name}, body)); $('users-msg').textContent = what + ': ' + name; loadUsers(); }
+      catch (e) { $('users-msg').textContent = e.body && e.body.errors ? Object.values(e.body.errors).join('; ') : e.message; }
+    };
+    tr.querySelector('.u-setrole').onclick = () => act('/api/users/role', {role: tr.querySelector('.u-role').value}, 'role set');
+    tr.querySelector('.u-reset').onclick = () => act('/api/users/password', {password: tr.querySelector('.u-pw').value}, 'password reset');
+    tr.querySelector('.u-remove').onclick = () => { if (confirm('remove ' + name + '?')) act('/api/users/remove', {}, 'removed'); };
+  });
+}
+$('user-add').addEventListener('submit', async (ev) => {
+  ev.preventDefault();
+  try {
+    await api('POST', '/api/users', {name: $('user-name').value, role: $('user-role').value, password: $('user-password').value});
+    $('users-msg').textContent = 'added ' + $('user-name').value;
+    $('user-password').value = '';
+    loadUsers();
+  } catch (e) { $('users-msg').textContent = e.body && e.body.errors ? Object.values(e.body.errors).join('; ') : e.message; }
+});
 
 // ---------- events ----------
 function connect() {
@@ -226,6 +260,7 @@ function onVideo(v) {
   $('cam-svg').setAttribute('viewBox', '0 0 ' + v.width + ' ' + v.height);
   const now = Date.now();
   S.frames.push(now);
+  S.frameCount = (S.frameCount || 0) + 1;
   while (S.frames.length && now - S.frames[0] > 2000) S.frames.shift();
   $('cam-fps').textContent = (S.frames.length / 2).toFixed(1) + ' frames/s, ' + v.width + 'x' + v.height;
 }
@@ -413,7 +448,7 @@ function renderSummary(s) {
     rows.push(['path error RMS mm', 'nominal ' + fmt(s.path_error_rms_mm.nominal, 3) + ', SRAM ' + fmt(s.path_error_rms_mm.sram, 3)]);
   }
   if (s.loop_compute_us) rows.push(['loop compute us p50 / p99', fmt(s.loop_compute_us.median, 1) + ' / ' + fmt(s.loop_compute_us.p99, 1)]);
-  if (s.loop_wake_late_us) rows.push(['loop wake-up late us p50 / p99', fmt(s.loop_wake_late_us.median, 0) + ' / ' + fmt(s.loop_wake_late_us.p99, 0)]);
+  if (s.loop_jitter_us_p99 !== undefined) rows.push(['loop jitter us p99', fmt(s.loop_jitter_us_p99, 0)]);
   $('run-summary').innerHTML = rows.map((r) => '<tr><td>' + r[0] + '</td><td>' + esc(r[1]) + '</td></tr>').join('');
 }
 
