@@ -5,11 +5,15 @@ Starts the server on 127.0.0.1 with an OS-chosen port and a configured user, the
 would: log in, load the sample job, locate the part and accept the camera seed (Idle), start,
 see Execute, then Complete, then the new row in History. Bounded in time; stops the server itself.
 
-  browser_test.py --sram build/sram --source . [--screenshot docs/run-view.png] [--speed 4]
-                  [--browsers N] [--keep-open S]
+  browser_test.py --sram build/sram --source . [--screenshot docs/run-view.png]
+                  [--browsers N] [--scenario JOB.yaml]
+
+The job runs on the cell runtime (JobRunner, in-process twins) in real time: the paper job takes
+about 35 s.
 
 --browsers N opens N-1 more pages on the Run view while the job runs (load measurements).
-Prints the telemetry latency (sensor sample -> browser) p50/p95 and the job's loop statistics.
+Prints the telemetry latency (sensor sample -> browser) p50/p95, the camera's frame rate as the
+page received it, the server's RSS during Execute and the job's loop statistics.
 """
 import argparse
 import json
@@ -46,7 +50,6 @@ def main():
     ap.add_argument("--sram", required=True)
     ap.add_argument("--source", required=True)
     ap.add_argument("--screenshot", default="")
-    ap.add_argument("--speed", type=float, default=4.0)
     ap.add_argument("--browsers", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=240.0)
     ap.add_argument("--scenario", default="")
@@ -61,7 +64,7 @@ def main():
         subprocess.run([args.sram, "serve", "--add-user", "olga", "--role", "operator", "--users", users],
                        input=b"operator-password\n", check=True, timeout=60)
         cmd = [args.sram, "serve", "--bind", "127.0.0.1:0", "--users", users, "--work", os.path.join(tmp, "work"),
-               "--speed", str(args.speed), "--assets", os.path.join(args.source, "app", "web")]
+               "--assets", os.path.join(args.source, "app", "web")]
         if args.scenario:
             cmd += ["--scenario", args.scenario]
         if args.no_record:
@@ -108,6 +111,10 @@ def main():
         # Camera: live image, locate, accept the seed -> Idle.
         d.find_element(By.CSS_SELECTOR, "#tabs button[data-view=camera]").click()
         wait(lambda d: (d.find_element(By.ID, "cam-img").get_attribute("src") or "").startswith("data:image/jpeg"), "camera image")
+        n0, t0 = d.execute_script("return window.sram.frameCount || 0"), time.time()
+        time.sleep(4)
+        fps = (d.execute_script("return window.sram.frameCount || 0") - n0) / (time.time() - t0)
+        print("web_browser: camera %.2f frames/s received and shown by the page (over 4 s)" % fps, flush=True)
         d.find_element(By.ID, "cam-locate").click()
         wait(lambda d: d.find_element(By.ID, "cam-status").text == "part found", "part located")
         wait(lambda d: len(d.find_elements(By.CSS_SELECTOR, "#cam-svg polyline")) >= 2, "overlay drawn")
@@ -150,7 +157,8 @@ def main():
             if state == "Complete":
                 break
             if time.time() > deadline:
-                raise SystemExit("timed out in " + state)
+                d.find_element(By.CSS_SELECTOR, "#tabs button[data-view=alarms]").click()
+                raise SystemExit("timed out in " + state + "; alarms: " + d.find_element(By.ID, "alarm-table").text)
             if state in ("Aborted", "Stopped"):
                 raise SystemExit("job ended in " + state)
             progress = d.execute_script("return window.sram.lastTelemetry ? window.sram.lastTelemetry.progress : 0")
@@ -167,6 +175,9 @@ def main():
         d.find_element(By.CSS_SELECTOR, "#tabs button[data-view=history]").click()
         wait(lambda d: len(d.find_elements(By.CSS_SELECTOR, "#history-table tr.history-row")) == 1, "history row")
         row = d.find_element(By.CSS_SELECTOR, "#history-table tr.history-row").text
+        d.find_element(By.CSS_SELECTOR, "#tabs button[data-view=run]").click()
+        wait(lambda d: d.find_element(By.ID, "run-summary").text != "", "job summary shown")
+        summary = d.find_element(By.ID, "run-summary").text
         if "olga" not in row or "complete" not in row:
             raise SystemExit("history row wrong: " + row)
         print("web_browser: history row: " + row, flush=True)
