@@ -44,7 +44,7 @@ void add_serve_command(CLI::App& app) {
     std::string cell, bind = "127.0.0.1:8080", users, db, assets, work = "runs/web", scenario, parts, cert, key;
     std::string add_user, role;
     double speed = 1.0;
-    bool no_record = false;
+    bool no_record = false, sim = false;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("serve", "Operator web app (job, camera, run, alarms, history, calibration)");
@@ -56,6 +56,7 @@ void add_serve_command(CLI::App& app) {
   cmd->add_option("--assets", a->assets, "Web assets folder (app/web with static/ and node_modules/)");
   cmd->add_option("--scenario,--job", a->scenario, "JOB.yaml the recipes override (default data/jobs/paper.yaml)");
   cmd->add_option("--parts", a->parts, "Folder of DXF parts offered in the Job view (default data/parts)");
+  cmd->add_flag("--sim", a->sim, "With CELL.yaml: the simulated protocol peers (EGM, Net F/T on 127.0.0.1), as sram run --sim");
   cmd->add_option("--speed", a->speed, "Job time per wall time: only 1 (the cell runtime runs in real time)");
   cmd->add_flag("--no-record", a->no_record, "No figures and no sram evaluate of finished jobs (the dataset is always recorded)");
   cmd->add_option("--cert", a->cert, "TLS certificate (PEM); with --key serves HTTPS");
@@ -120,7 +121,10 @@ void add_serve_command(CLI::App& app) {
     sc.runs_dir = a->work;
     sc.record = !a->no_record;
     // A cell file: its devices through the cell runtime (throws naming the file and key).
-    if (!a->cell.empty()) sc.factory = cell_factory(a->cell, CellFactoryChoice::Devices);
+    if (a->sim && a->cell.empty()) throw InputError("--sim needs a cell file (the simulated cell without one is in-process)");
+    if (!a->cell.empty())
+      sc.factory = cell_factory(a->cell, a->sim ? CellFactoryChoice::SimProtocols : CellFactoryChoice::Devices);
+    sc.scene_camera = a->cell.empty() || a->sim;  // a real cell locates with its own camera
     // Signals go to the waiting main thread only (blocked before any thread starts).
     sigset_t sigs;
     sigemptyset(&sigs);

@@ -205,6 +205,17 @@ json RuntimeCell::load_job(const JobSpec& spec) {
 }
 
 json RuntimeCell::locate() {
+  if (!config_.scene_camera) {  // a real cell: its camera, through the runner
+    const app::LocateReport rep = runner()->locate();
+    json j = rep.json;
+    j["status"] = rep.ok ? "found" : rep.ambiguous ? "ambiguous_refused" : "error";
+    j["warnings"] = rep.error.empty() ? json::array() : json::array({rep.error});
+    j["candidates"] = json::array();
+    std::lock_guard<std::mutex> lock(m_);
+    located_ = j;
+    emit({{"type", "locate"}, {"locate", j}});
+    return j;
+  }
   const cv::Mat image = camera_.full_frame();
   Part part;
   CameraModel cam;
@@ -291,7 +302,8 @@ json RuntimeCell::accept_seed(int candidate) {
     throw FieldErrors("seed", std::string("the seed can be accepted in Stopped, Idle or Complete, not in ") + state_name(st) +
                                   (st == PackmlState::Aborted ? " (clear the aborted job first)" : ""));
   std::string why;
-  if (!r->accept_seed(rep, camera_.full_frame(), &why)) throw FieldErrors("seed", why);
+  const bool ok = config_.scene_camera ? r->accept_seed(rep, camera_.full_frame(), &why) : r->accept_seed(&why);
+  if (!ok) throw FieldErrors("seed", why);
   {
     std::lock_guard<std::mutex> lock(m_);
     seed_ready_ = true;
@@ -379,6 +391,7 @@ bool RuntimeCell::telemetry(Telemetry& out) {
   const JobStatus st = r->status();
   if (!st.running) return false;
   const TelemetrySnapshot& t = st.telemetry;
+  if (t.path_size == 0 || t.path_index == 0) return false;  // the loop has not commanded yet (command still 0)
   if (t.force_stamp_ns == last_stamp_ns_ && t.t_s == last_t_s_) return false;  // nothing new
   last_stamp_ns_ = t.force_stamp_ns;
   last_t_s_ = t.t_s;

@@ -27,6 +27,8 @@ struct RuntimeCellConfig {
   std::string base_job;            // JOB.yaml the recipe overrides (data/jobs/paper.yaml)
   std::string runs_dir = "runs/web";  // per job: job<N>-<time>/{dataset,summary.json,evaluate}
   app::DeviceFactory factory;      // null: the in-process simulated cell (its twins)
+  bool scene_camera = true;        // locate on the simulated scene camera's image; false: the
+                                   // runner locates with the cell's own camera (JobRunner::locate)
   SafetyLimits safety;             // of the simulated cell (safety.* defaults)
   double camera_fps = 5.0;
   int frame_width = 640;           // JPEG width sent to browsers

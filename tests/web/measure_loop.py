@@ -85,7 +85,8 @@ def one_job(args, clients):
             if st["state"] == "Execute":
                 rss.append(rss_kb(server.pid))
             if st["state"] == "Held":
-                cause = "; ".join(a["cause"] for a in call("GET", "/api/alarms") if a["effect"] == "hold")
+                active = [a for a in call("GET", "/api/alarms") if a.get("effect") == "hold"]
+                cause = max(active, key=lambda a: a["id"])["cause"] if active else "?"
                 holds.append(cause)
                 print("measure_loop: Held (%s): unhold" % cause, flush=True)
                 call("POST", "/api/command", {"name": "unhold", "id": "unhold-%d" % len(holds)}, csrf)

@@ -50,6 +50,12 @@ RuntimeCellConfig cell_config(const std::string& runs) {
   sc.base_job = std::string(SRAM_SOURCE_DIR) + "/data/jobs/paper.yaml";
   sc.runs_dir = runs;
   sc.fifo_priority = 0;
+  // The loop does not get real-time scheduling here and the machine is shared: a starved loop
+  // would trip the supervisor's 50-200 ms timeouts and hold the job. These tests are about the
+  // server, so the timeouts are generous (the supervisor's rules have their own tests).
+  sc.safety.robot_timeout_ms = 2000;
+  sc.safety.force_timeout_ms = 2000;
+  sc.safety.contact_loss_ms = 2000;
   return sc;
 }
 
