@@ -86,14 +86,7 @@ SolveReport BoundedRegistration::solve(int max_iterations, double tolerance) {
   return window_->solve(max_iterations, tolerance);
 }
 
-NormalEquations BoundedRegistration::window_equations() const {
-  if (config_.robust.kind != RobustKind::None)
-    return evaluate_robust_cost(window_->observations(), window_->correspondences(), window_->rho(),
-                                window_->rho(), Mat4::Zero(), S_inv_, config_.tool, config_.contact_model,
-                                config_.robust, true);
-  return evaluate_cost(window_->observations(), window_->correspondences(), window_->rho(), window_->rho(),
-                       Mat4::Zero(), S_inv_, config_.tool, config_.contact_model, true);
-}
+NormalEquations BoundedRegistration::window_equations() const { return window_->observation_terms(true); }
 
 Covariance BoundedRegistration::covariance_parts() const {
   const NormalEquations w = window_equations();

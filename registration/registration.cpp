@@ -101,10 +101,10 @@ void Registration::full_match(const Vec2& q, Match* mt) const {
   mt->other1 = other1;
 }
 
-void Registration::match(const StateFrame& x, std::vector<Match>* matches) const {
+void Registration::match(const StateFrame& x, std::vector<Match>* matches, size_t first) const {
   const Loop& loop = model_->contour();
   matches->resize(observations_.size());
-  for (size_t i = 0; i < observations_.size(); ++i) {
+  for (size_t i = first; i < observations_.size(); ++i) {
     Match& mt = (*matches)[i];
     const Vec2 q = query_point(observations_[i], x, config_.tool, config_.contact_model);
     if (mt.anchor >= 0) {
@@ -156,14 +156,62 @@ double Registration::cost_at(const StateFrame& x, const std::vector<Match>& matc
   return L;
 }
 
+const Registration::EquationCache& Registration::cached_equations(bool exact_hessian) const {
+  const bool exact = config_.robust.kind != RobustKind::None && exact_hessian;
+  const size_t n = observations_.size();
+  if (!cache_.valid || cache_.rho != rho_ || cache_.exact_hessian != exact || cache_.n > n) {
+    cache_.valid = true;
+    cache_.exact_hessian = exact;
+    cache_.rho = rho_;
+    cache_.n = 0;
+    cache_.with_prior = NormalEquations();
+    add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
+    cache_.terms = NormalEquations();
+    // (evaluate_cost's zero prior: adding it changes no bit of zero sums)
+  }
+  if (cache_.n == n) return cache_;
+  const StateFrame x(rho_);
+  WeightedResidual r;
+  const bool robust = config_.robust.kind != RobustKind::None;
+  for (size_t i = cache_.n; i < n; ++i) {
+    weighted_residual(observations_[i], x, config_.tool, config_.contact_model, matches_[i].feature, S_inv_, &r);
+    const double f = observations_[i].force_N;
+    if (robust) {
+      add_robust_residual(r, S_inv_, f, config_.robust, exact, &cache_.with_prior);
+      add_robust_residual(r, S_inv_, f, config_.robust, exact, &cache_.terms);
+    } else {
+      add_residual(r, S_inv_, f, &cache_.with_prior);
+      add_residual(r, S_inv_, f, &cache_.terms);
+    }
+  }
+  cache_.n = n;
+  return cache_;
+}
+
+NormalEquations Registration::observation_terms(bool exact_hessian) const {
+  if (matched()) return cached_equations(exact_hessian).terms;
+  const std::vector<Feature> f = correspondences();
+  return config_.robust.kind == RobustKind::None
+             ? evaluate_cost(observations_, f, rho_, rho_, Mat4::Zero(), S_inv_, config_.tool, config_.contact_model, true)
+             : evaluate_robust_cost(observations_, f, rho_, rho_, Mat4::Zero(), S_inv_, config_.tool,
+                                    config_.contact_model, config_.robust, exact_hessian);
+}
+
 UpdateReport Registration::update() {
   UpdateReport report;
   const StateFrame x(rho_);
   if (matches_.size() != observations_.size() || rho_ != matched_rho_) {
-    match(x, &matches_);
-    matched_rho_ = rho_;
+    // At the same rho the matches held are what a fresh pass would find again (the search is
+    // deterministic given the query point and its hints), so only new observations are matched.
+    if (rho_ == matched_rho_ && matches_.size() < observations_.size()) {
+      match(x, &matches_, matches_.size());
+    } else {
+      match(x, &matches_);
+      matched_rho_ = rho_;
+      cache_.valid = false;
+    }
   }
-  const NormalEquations ne = equations(x, matches_);
+  const NormalEquations ne = cached_equations(false).with_prior;
   report.cost = ne.cost;
   if (!std::isfinite(ne.cost) || !ne.gradient.allFinite() || !ne.hessian.allFinite() ||
       !ne.information.allFinite()) {
@@ -205,6 +253,7 @@ UpdateReport Registration::update() {
       rho_ = rho_new;
       matched_rho_ = rho_;
       std::swap(matches_, trial_);
+      cache_.valid = false;
       report.cost = L;
       report.step = step;
       report.halvings = h;
@@ -238,6 +287,10 @@ SolveReport Registration::solve(int max_iterations, double tolerance) {
 }
 
 Covariance Registration::covariance_parts() const {
+  if (matched()) {
+    const NormalEquations& ne = cached_equations(true).with_prior;
+    return covariance_eq17(ne.hessian, ne.information, ne.gradient_by_compliance);
+  }
   const StateFrame x(rho_);
   std::vector<Match> matches = matches_;
   match(x, &matches);

@@ -76,6 +76,10 @@ class Registration {
   /// The features matched to each observation at the current rho (for plots and tests).
   std::vector<Feature> correspondences() const;
   double cost() const;
+  /// The observation terms of the cost alone (no prior) at rho with the current correspondences:
+  /// sum_i of cost.hpp's add_residual (add_robust_residual with the robust loss). Equal, bit for
+  /// bit, to evaluate_cost(observations(), correspondences(), rho, rho, 0, ...).
+  NormalEquations observation_terms(bool exact_hessian = true) const;
   size_t size() const { return observations_.size(); }
   const std::vector<Observation>& observations() const { return observations_; }
   const RegistrationConfig& config() const { return config_; }
@@ -90,13 +94,31 @@ class Registration {
     double other3 = 0.0;         // ... to pieces not adjacent to the anchor
   };
   void full_match(const Vec2& q, Match* mt) const;
-  // Matches every observation at rho, using `matches` as hints and overwriting them.
-  void match(const StateFrame& x, std::vector<Match>* matches) const;
+  // Matches observations first.. at rho, using `matches` as hints and overwriting them (those
+  // before `first` are kept as they are).
+  void match(const StateFrame& x, std::vector<Match>* matches, size_t first = 0) const;
   // exact_hessian: with the robust loss's rho'' term (covariance); else IRLS (Newton step).
   NormalEquations equations(const StateFrame& x, const std::vector<Match>& matches, bool exact_hessian = false) const;
   double cost_at(const StateFrame& x, const std::vector<Match>& matches) const;
   // Covariance pieces at rho_: P (Eq. 17) and H^-1 B.
   Covariance covariance_parts() const;
+  // True when matches_ hold every observation's correspondence at rho_.
+  bool matched() const { return matches_.size() == observations_.size() && matched_rho_ == rho_; }
+
+  // The sums of equations() at rho_ over the first n observations, kept so that the next call at
+  // the same rho (the covariance after an update, the next update after new observations) adds
+  // only what is new. The sums run in the same order as a fresh pass (prior, then observation 0,
+  // 1, ...), so the result is the same to the bit. Valid while matches_ and rho_ are unchanged;
+  // only used when matched().
+  struct EquationCache {
+    bool valid = false;
+    bool exact_hessian = false;   // only differs from the IRLS form with a robust loss
+    Vec4 rho = Vec4::Zero();
+    size_t n = 0;
+    NormalEquations with_prior;   // prior + terms 0..n-1 (what update() and covariance() use)
+    NormalEquations terms;        // terms 0..n-1 alone (what the bounded form's covariance uses)
+  };
+  const EquationCache& cached_equations(bool exact_hessian) const;
 
   std::shared_ptr<const CadModel> model_;
   RegistrationConfig config_;
@@ -107,6 +129,7 @@ class Registration {
   std::vector<Match> matches_;  // valid at matched_rho_ for the first matches_.size() observations
   std::vector<Match> trial_;    // line-search scratch, swapped in when a step is accepted
   Vec4 matched_rho_ = Vec4::Zero();
+  mutable EquationCache cache_;  // a memo of equations(): not observable state
 };
 
 }  // namespace sram
