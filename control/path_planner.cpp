@@ -84,30 +84,12 @@ struct Interval {
   double s0, s1;
 };
 
-// Whether q (not on the outline) lies outside the CCW loop, from its closest point alone: the open
-// segment from q to its closest point holds no point of the outline, so q is on the side the
-// outline's local geometry gives. On a piece's interior that is the side of its outward normal;
-// at a vertex q lies in the cone {w.t1 >= 0, w.t2 <= 0} (w = q - vertex, t1 / t2 the tangents
-// in / out), outside for a left turn, inside for a right turn, and w.(n1 + n2) (the outward
-// normals) has that sign throughout the cone. Cusps fall back to the even-odd test.
-bool outside(const Loop& loop, const ClosestPoint& cp, const Vec2& q) {
-  const int n = static_cast<int>(loop.size());
-  const int i = cp.primitive;
-  const Vec2 w = q - cp.point;
-  if (cp.feature.kind != Feature::Kind::Point) return w.dot(right_of(tangent_at(loop[i], cp.s))) > 0.0;
-  const int in = cp.s < 0.5 ? (i + n - 1) % n : i;
-  const int out = cp.s < 0.5 ? i : (i + 1) % n;
-  const Vec2 nn = right_of(tangent_at(loop[in], 1.0)) + right_of(tangent_at(loop[out], 0.0));
-  if (nn.norm() < 1e-6) return !contains(loop, q);
-  return w.dot(nn) > 0.0;
-}
-
 // Parameter intervals of the piece whose points are no closer than `off` to the outline.
 std::vector<Interval> valid_intervals(const Primitive& c, const CadModel& model, double off) {
   auto valid = [&](double s) {
     const Vec2 q = point_at(c, s);
     const ClosestPoint cp = model.closest_point(q);
-    return cp.distance >= off - kDistanceTol && outside(model.contour(), cp, q);
+    return cp.distance >= off - kDistanceTol && outside_of_loop(model.contour(), cp, q);
   };
   // Boundary between a valid and an invalid parameter, kept on the valid side.
   auto boundary = [&](double good, double bad) {

@@ -248,4 +248,17 @@ ClosestPoint closest_point(const Loop& loop, const Vec2& q) {
   return best;
 }
 
+bool outside_of_loop(const Loop& loop, const ClosestPoint& cp, const Vec2& q) {
+  const auto right_of = [](const Vec2& t) { return Vec2(t.y(), -t.x()); };
+  const int n = static_cast<int>(loop.size());
+  const int i = cp.primitive;
+  const Vec2 w = q - cp.point;
+  if (cp.feature.kind != Feature::Kind::Point) return w.dot(right_of(tangent_at(loop[i], cp.s))) > 0.0;
+  const int in = cp.s < 0.5 ? (i + n - 1) % n : i;
+  const int out = cp.s < 0.5 ? i : (i + 1) % n;
+  const Vec2 nn = right_of(tangent_at(loop[in], 1.0)) + right_of(tangent_at(loop[out], 0.0));
+  if (nn.norm() < 1e-6) return !contains(loop, q);
+  return w.dot(nn) > 0.0;
+}
+
 }  // namespace sram

@@ -80,6 +80,15 @@ struct ClosestPoint {
   double s = 0.0;              // parameter on that primitive, [0, 1]
 };
 
+/// Whether q (not on the outline) lies outside the counter-clockwise loop, from its closest point
+/// cp = closest_point(loop, q) alone, in O(1): the open segment from q to cp holds no point of the
+/// outline, so q is on the side the outline's local geometry gives. On a piece's interior that is
+/// the side of its outward normal; at a vertex q lies in the cone {w.t1 >= 0, w.t2 <= 0}
+/// (w = q - vertex, t1 / t2 the tangents in / out), outside for a left turn, inside for a right
+/// turn, and w.(n1 + n2) (the outward normals) has that sign throughout the cone. Cusps fall back
+/// to the even-odd test (contains).
+bool outside_of_loop(const Loop& loop, const ClosestPoint& cp, const Vec2& q);
+
 /// Exact closest point on one primitive.
 ClosestPoint closest_point(const Primitive& p, const Vec2& q);
 /// Exact closest point on a loop by checking every primitive (O(n); the reference for the index).

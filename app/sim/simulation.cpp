@@ -89,7 +89,7 @@ double path_error_mm(const SimulationSetup& setup, const Vec2& command_point) {
   const Scenario& s = setup.scenario;
   const double ideal = setup.tool_radius_true_mm - 1000.0 * s.force_desired_N / s.tool_stiffness_N_per_m;
   const ClosestPoint cp = setup.truth->closest_point(command_point);
-  const double signed_distance = contains(setup.truth->contour(), command_point) ? -cp.distance : cp.distance;
+  const double signed_distance = cp.distance > 0.0 && !outside_of_loop(setup.truth->contour(), cp, command_point) ? -cp.distance : cp.distance;
   return signed_distance - ideal;
 }
 
