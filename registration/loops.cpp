@@ -119,26 +119,71 @@ std::string describe(const Primitive& p) {
          std::to_string(p.source_line) + ")";
 }
 
+namespace {
+
+// Whether pieces i < j of the loop cross or overlap (other than at the vertex adjacent pieces
+// share); the boxes are the pieces' bounding boxes, tested first.
+bool pieces_cross(const Loop& loop, const std::vector<std::pair<Vec2, Vec2>>& box, int i, int j, double tol) {
+  const double eps = 1e-7;
+  const int n = static_cast<int>(loop.size());
+  if ((box[i].first.array() > box[j].second.array() + eps).any() ||
+      (box[j].first.array() > box[i].second.array() + eps).any())
+    return false;
+  const bool next = j == i + 1, wrap = (i == 0 && j == n - 1);
+  for (const Vec2& x : candidate_crossings(loop[i], loop[j])) {
+    if (!on(loop[i], x, eps) || !on(loop[j], x, eps)) continue;
+    // Adjacent pieces share a vertex; two pieces can share both when the loop has two.
+    if ((next || n == 2) && (x - loop[i].b).norm() <= tol) continue;
+    if ((wrap || n == 2) && (x - loop[i].a).norm() <= tol) continue;
+    return true;
+  }
+  return false;
+}
+
+std::vector<std::pair<Vec2, Vec2>> piece_boxes(const Loop& loop) {
+  std::vector<std::pair<Vec2, Vec2>> box(loop.size());
+  for (size_t i = 0; i < loop.size(); ++i) box[i] = bounding_box(Loop{loop[i]});
+  return box;
+}
+
+}  // namespace
+
 std::pair<int, int> find_self_intersection(const Loop& loop, double tol) {
   const int n = static_cast<int>(loop.size());
   if (n < 2) return {-1, -1};
-  std::vector<std::pair<Vec2, Vec2>> box(n);
-  for (int i = 0; i < n; ++i) box[i] = bounding_box(Loop{loop[i]});
+  const auto box = piece_boxes(loop);
+  for (const auto& b : box)
+    if (!b.first.allFinite() || !b.second.allFinite()) return find_self_intersection_exhaustive(loop, tol);
+  // Sweep along x over the boxes sorted by their left edge: only pairs whose x ranges overlap are
+  // looked at (about n for an outline, against n^2 / 2 for all pairs). Of the pairs that cross,
+  // the first in (i, j) order is returned, as by the exhaustive loop.
   const double eps = 1e-7;
-  for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j) {
-      if ((box[i].first.array() > box[j].second.array() + eps).any() ||
-          (box[j].first.array() > box[i].second.array() + eps).any())
-        continue;
-      const bool next = j == i + 1, wrap = (i == 0 && j == n - 1);
-      for (const Vec2& x : candidate_crossings(loop[i], loop[j])) {
-        if (!on(loop[i], x, eps) || !on(loop[j], x, eps)) continue;
-        // Adjacent pieces share a vertex; two pieces can share both when the loop has two.
-        if ((next || n == 2) && (x - loop[i].b).norm() <= tol) continue;
-        if ((wrap || n == 2) && (x - loop[i].a).norm() <= tol) continue;
-        return {i, j};
-      }
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return box[a].first.x() != box[b].first.x() ? box[a].first.x() < box[b].first.x() : a < b;
+  });
+  std::pair<int, int> best{-1, -1};
+  for (int a = 0; a < n; ++a) {
+    const int p = order[a];
+    const double right = box[p].second.x() + eps;
+    for (int b = a + 1; b < n && box[order[b]].first.x() <= right; ++b) {
+      const int q = order[b];
+      const std::pair<int, int> ij{std::min(p, q), std::max(p, q)};
+      if (best.first >= 0 && ij >= best) continue;
+      if (pieces_cross(loop, box, ij.first, ij.second, tol)) best = ij;
     }
+  }
+  return best;
+}
+
+std::pair<int, int> find_self_intersection_exhaustive(const Loop& loop, double tol) {
+  const int n = static_cast<int>(loop.size());
+  if (n < 2) return {-1, -1};
+  const auto box = piece_boxes(loop);
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (pieces_cross(loop, box, i, j, tol)) return {i, j};
   return {-1, -1};
 }
 

@@ -42,7 +42,10 @@ std::vector<Part> build_parts(const std::vector<Primitive>& primitives, double t
 
 /// Positions where two pieces of a loop cross or overlap (adjacent pieces may share their common
 /// vertex). Returns the first offending pair (i, j), or (-1, -1).
+/// A sweep over the pieces' bounding boxes: O(n log n) for an outline.
 std::pair<int, int> find_self_intersection(const Loop& loop, double tolerance_mm);
+/// The same answer from every pair, O(n^2): the reference for tests.
+std::pair<int, int> find_self_intersection_exhaustive(const Loop& loop, double tolerance_mm);
 
 /// "segment (DXF line 12)" / "arc (DXF line 40)", for messages.
 std::string describe(const Primitive& p);
