@@ -203,6 +203,69 @@ def main():
         lines = (sample / s / "data.csv").read_bytes().split(b"\n")[:25]
         variants("dataset", s, b"\n".join(lines) + b"\n", prefix=bytes([i]))
     variants("dataset", "dataset_yaml", (sample / "dataset.yaml").read_bytes(), prefix=bytes([5]))
+    for f in sorted((ROOT / "data" / "cells").glob("*.yaml")):
+        variants("cell_yaml", f.stem, f.read_bytes())
+    put("cell_yaml", "drivers", "robot: {driver: sim}\nforce_sensor: {driver: sim, rate_hz: 500}\n"
+        "camera: {driver: files, device: imgs}\nsafety: {force_max_N: 25}\n")
+    for f in sorted((ROOT / "data" / "jobs").glob("*.yaml")):
+        variants("job_yaml", f.stem, f.read_bytes())
+        put("job_yaml", f.stem + "_set", f.read_bytes() + b"\0part.index=1\ntool.diameter_mm=20\nprior.source=config\n")
+    web_seeds()
+
+
+WEB_HEAD = "Host: 127.0.0.1:8080\r\nOrigin: http://127.0.0.1:8080\r\nX-CSRF-Token: {{csrf}}\r\n"
+
+
+def web_post(path, body, ctype="application/json", extra=""):
+    body = body.encode() if isinstance(body, str) else body
+    head = (f"POST {path} HTTP/1.1\r\n{WEB_HEAD}{extra}Content-Type: {ctype}\r\n"
+            f"Content-Length: {len(body)}\r\n\r\n")
+    return head.encode() + body
+
+
+def multipart(fields):
+    b = "----sramfuzz"
+    out = b""
+    for name, filename, content in fields:
+        disp = f'form-data; name="{name}"' + (f'; filename="{filename}"' if filename else "")
+        out += f"--{b}\r\nContent-Disposition: {disp}\r\n\r\n".encode() + content.encode() + b"\r\n"
+    return out + f"--{b}--\r\n".encode(), f"multipart/form-data; boundary={b}"
+
+
+def web_seeds():
+    """Raw HTTP requests for fuzz_web ("{{csrf}}" is replaced by the session's token)."""
+    for path in ["/api/session", "/api/status", "/api/alarms", "/api/history", "/api/history.csv", "/api/audit",
+                 "/api/parts", "/api/parts/info?file=parts/square.dxf", "/api/recipe/fields", "/api/recipes",
+                 "/files/", "/files/../../etc/passwd", "/static/app.js", "/"]:
+        name = re.sub(r"[^a-z0-9]+", "_", path.lower()).strip("_") or "index"
+        put("web", "get_" + name, f"GET {path} HTTP/1.1\r\n{WEB_HEAD}Cookie: a=1; sram_session=abc\r\n\r\n")
+    posts = {
+        "alarms_ack": ("/api/alarms/ack", '{"id": 1}'),
+        "recipe_validate": ("/api/recipe/validate", '{"recipe": {"tool.diameter_mm": 12, "process.force_desired_N": "3"}}'),
+        "recipes": ("/api/recipes", '{"name": "r1", "recipe": {"tool.diameter_mm": 11.1125}}'),
+        "job_load": ("/api/job/load", '{"part": "parts/square.dxf", "part_index": 0, "recipe": {"tool.diameter_mm": 12}}'),
+        "job_load_saved": ("/api/job/load", '{"part": "uploads/x.dxf", "recipe_name": "r1"}'),
+        "locate": ("/api/camera/locate", ""),
+        "accept": ("/api/camera/accept", '{"candidate": 0}'),
+        "scene": ("/api/camera/scene", '{"scene": "empty"}'),
+        "command": ("/api/command", '{"name": "reset", "id": "c1"}'),
+        "fault": ("/api/sim/fault", '{"code": "force"}'),
+        "tare": ("/api/calibration/tare", ""),
+        "logout": ("/api/logout", ""),
+    }
+    for name, (path, body) in posts.items():
+        put("web", "post_" + name, web_post(path, body))
+    put("web", "post_chunked", (f"POST /api/command HTTP/1.1\r\n{WEB_HEAD}Transfer-Encoding: chunked\r\n\r\n"
+                                "1a\r\n{\"name\": \"stop\", \"id\": \"c2\"}\r\n0\r\n\r\n").encode())
+    put("web", "post_cross_origin", web_post("/api/command", '{"name": "stop", "id": "x"}',
+                                             extra="Sec-Fetch-Site: cross-site\r\n").replace(b"Origin: http", b"Origin: https"))
+    dxf = (ROOT / "data/parts/paper_part.dxf").read_text()[:3000] if (ROOT / "data/parts/paper_part.dxf").exists() else ""
+    body, ctype = multipart([("file", "part.dxf", dxf)])
+    put("web", "upload_part", web_post("/api/parts/upload", body, ctype))
+    body, ctype = multipart([("log", "k.csv", "interference_mm,force_N\n0.1,2.0\n0.2,4.1\n0.3,6.0\n0.4,8.2\n")])
+    put("web", "upload_stiffness", web_post("/api/calibration/stiffness", body, ctype))
+    body, ctype = multipart([("a", "v1.png", "\x89PNG\r\n"), ("b", "v2.jpg", "\xff\xd8\xff"), ("table", "t.png", "x")])
+    put("web", "upload_camera", web_post("/api/calibration/camera?board=9x6&square=25", body, ctype))
 
 
 if __name__ == "__main__":

@@ -24,10 +24,14 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DSRAM_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "${launcher[@]}" >/dev/null || exit 2
 fi
-cmake --build "$build" --target fuzz_all -j"${SRAM_JOBS:-2}" >"$build/fuzz-build.log" 2>&1 ||
-  { tail -40 "$build/fuzz-build.log"; echo "fuzz: build failed"; exit 2; }
-
 targets=("$@")
+build_targets=()
+for t in "${targets[@]}"; do build_targets+=("fuzz_$t"); done
+[ ${#targets[@]} -eq 0 ] && build_targets=(fuzz_all)
+# Only the targets to run are built (all of them without names).
+cmake --build "$build" --target "${build_targets[@]}" -j"${SRAM_JOBS:-2}" >"$build/fuzz-build-$$.log" 2>&1 ||
+  { tail -40 "$build/fuzz-build-$$.log"; echo "fuzz: build failed"; exit 2; }
+rm -f "$build/fuzz-build-$$.log"
 if [ ${#targets[@]} -eq 0 ]; then
   for f in "$here"/fuzz_*.cpp; do n="$(basename "$f" .cpp)"; targets+=("${n#fuzz_}"); done
 fi
