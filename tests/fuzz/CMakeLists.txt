@@ -5,20 +5,19 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SRAM_FUZZ needs clang: CC=clang CXX=clang++ cmake -S . -B build-fuzz -DSRAM_FUZZ=ON")
 endif()
 
-# The readers and what they call, and nothing else: the estimator, simulation and plots are not
+# The readers and what they call, and nothing else: simulation, control, vision and plots are not
 # compiled (instrumented builds are slow on CI's two cores).
 add_library(sram_fuzz_io STATIC
-  ${PROJECT_SOURCE_DIR}/registration/dxf.cpp
-  ${PROJECT_SOURCE_DIR}/registration/loops.cpp
-  ${PROJECT_SOURCE_DIR}/registration/geometry.cpp
   ${PROJECT_SOURCE_DIR}/vision/camera_model.cpp
   ${PROJECT_SOURCE_DIR}/app/io/scenario.cpp
   ${PROJECT_SOURCE_DIR}/app/io/camera_yaml.cpp
   ${PROJECT_SOURCE_DIR}/app/io/observations_csv.cpp
   ${PROJECT_SOURCE_DIR}/app/io/dataset_reader.cpp
-  ${PROJECT_SOURCE_DIR}/app/io/part_loader.cpp)
+  ${PROJECT_SOURCE_DIR}/app/io/part_loader.cpp
+  ${PROJECT_SOURCE_DIR}/app/cell/cell_config.cpp)
 target_include_directories(sram_fuzz_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(sram_fuzz_io PUBLIC Eigen3::Eigen sram_pcl yaml-cpp ${OpenCV_LIBS})
+# The scenario reader builds the registration configuration: the whole registration library.
+target_link_libraries(sram_fuzz_io PUBLIC sram_registration Eigen3::Eigen sram_pcl yaml-cpp ${OpenCV_LIBS})
 
 # The device codecs (Net F/T RDT and netftapi2.xml, ABB EGM with its generated protobuf code).
 add_library(sram_fuzz_devices STATIC
@@ -38,9 +37,22 @@ foreach(name rdt egm netft_xml)
   set(fuzz_libs_${name} sram_fuzz_devices)
 endforeach()
 
+# The operator app's HTTP server (WebServer::handle_request: cpp-httplib's request parser, our
+# routes and handlers) without the simulated cell: fuzz_web.cpp brings a small one.
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+find_package(SQLite3 REQUIRED)
+add_library(sram_fuzz_web STATIC
+  ${PROJECT_SOURCE_DIR}/app/web/web_server.cpp
+  ${PROJECT_SOURCE_DIR}/app/web/auth.cpp
+  ${PROJECT_SOURCE_DIR}/app/web/event_hub.cpp
+  ${PROJECT_SOURCE_DIR}/app/web/store.cpp
+  ${PROJECT_SOURCE_DIR}/app/web/uploads.cpp)
+target_link_libraries(sram_fuzz_web PUBLIC sram_fuzz_io sram_calib Threads::Threads PkgConfig::HTTPLIB
+                      PkgConfig::SODIUM SQLite::SQLite3)
+set(fuzz_libs_web sram_fuzz_web)
+
 # A new target: tests/fuzz/fuzz_<name>.cpp (+ corpus/<name>/ seeds); if it needs other code than
-# sram_fuzz_io, set(fuzz_libs_<name> ...) here with a small library of just that code (the HTTP
-# request handling of app/web has no in-memory entry point yet).
+# sram_fuzz_io, set(fuzz_libs_<name> ...) here with a small library of just that code.
 add_custom_target(fuzz_all)
 file(GLOB fuzz_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 foreach(src ${fuzz_srcs})
