@@ -132,7 +132,9 @@ set(test_libs_devices sram_contact sram_control sram_vision PkgConfig::ARAVIS Th
 # The tests that start threads, per suite (a gtest filter): the ThreadSanitizer build
 # (SRAM_SANITIZE=thread) builds only these suites and labels these tests `threads`
 # (tests/sanitize.sh runs ctest -L threads). A new threaded suite adds its line here.
-set(threads_filter_app "MonteCarlo*")
+# app: Monte Carlo workers, the job runner (control loop, estimator, recorder threads), the simulated
+# peers and the devices probe (EGM/RDT/HTTP peers on 127.0.0.1).
+set(threads_filter_app "MonteCarlo*:JobRunner*:SimPeers*:DevicesCommand*:DeviceFactory*")
 set(threads_filter_control "SpscQueue*:LatestValue*:Realtime*:Lockstep*:ControlCycle*:Histogram*:JobRuntime*")
 foreach(s runtime cell devices web server)
   set(threads_filter_${s} "*")

@@ -23,9 +23,13 @@ export OMP_NUM_THREADS=1
 stage() {
   local kind="$1" dir="$root/build-$2"
   echo "== sanitize $kind: configure and build $dir"
-  cmake -S "$root" -B "$dir" -DCMAKE_BUILD_TYPE=Release -DSRAM_SANITIZE="$kind" "${launcher[@]}" >/dev/null || return 1
+  # -O1: the sanitizer builds compile about twice as fast as at -O3 and the tests run nearly as
+  # fast (the instrumentation dominates); -g1 (CMakeLists.txt) keeps file:line in the reports.
+  cmake -S "$root" -B "$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+    -DSRAM_SANITIZE="$kind" "${launcher[@]}" >/dev/null || return 1
+  local t0=$SECONDS
   cmake --build "$dir" -j"$jobs" >"$dir.build.log" 2>&1 || { tail -40 "$dir.build.log"; return 1; }
-  echo "== sanitize $kind: tests"
+  echo "== sanitize $kind: built in $((SECONDS - t0)) s; tests"
   if [ "$kind" = thread ]; then
     ctest --test-dir "$dir" -L threads --output-on-failure -j"$jobs"
   else
