@@ -14,6 +14,16 @@
 namespace sram::app {
 namespace {
 
+// A map key as text. YAML allows a map, a list or null as a key ("? [a, b]: 1"); a cell file
+// has names only (as<std::string>() would throw YAML's own exception for them).
+std::string key_name(const YAML::Node& key, const std::string& file, const std::string& within) {
+  if (!key.IsScalar())
+    throw InputError(located(file, key.Mark().is_null() ? 0 : key.Mark().line + 1,
+                             "a key" + (within.empty() ? std::string() : " in '" + within + "'") +
+                                 " is not a plain name"));
+  return key.Scalar();
+}
+
 // Typed access to one YAML tree; every error names the file, line and dotted key.
 class CellReader {
  public:
@@ -98,7 +108,7 @@ class CellReader {
   }
   void collect(const YAML::Node& n, const std::string& prefix, std::map<std::string, int>& out) const {
     for (auto it = n.begin(); it != n.end(); ++it) {
-      std::string key = (prefix.empty() ? "" : prefix + ".") + it->first.as<std::string>();
+      std::string key = (prefix.empty() ? "" : prefix + ".") + key_name(it->first, file_, prefix);
       // A known key whose value is a map (sensor_to_tool) still has its leaves checked.
       if (it->second.IsMap() && !known_.count(key)) collect(it->second, key, out);
       else out[key] = it->first.Mark().line + 1;
@@ -133,7 +143,7 @@ CellConfig parse_cell_config(const std::string& text, const std::string& path) {
   }
   if (!root.IsMap()) throw InputError(located(path, 0, "a cell file is a map with sections robot, force_sensor, camera, safety, controller"));
   for (auto it = root.begin(); it != root.end(); ++it) {
-    std::string s = it->first.as<std::string>();
+    std::string s = key_name(it->first, path, "");
     if (s != "robot" && s != "force_sensor" && s != "camera" && s != "safety" && s != "controller")
       throw InputError(located(path, it->first.Mark().line + 1, "unknown section '" + s +
                                                                     "' (robot, force_sensor, camera, safety, controller)"));
