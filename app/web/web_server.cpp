@@ -36,7 +36,9 @@ struct HttpError : std::runtime_error {
 
 void send_json(httplib::Response& res, const json& j, int status = 200) {
   res.status = status;
-  res.set_content(j.dump(), "application/json");
+  // Messages may quote bytes of an upload that are not UTF-8 (found by fuzzing: dump() threw
+  // from inside the error handler and the answer was a bare 500): those become U+FFFD.
+  res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
 void send_error(httplib::Response& res, int status, const std::string& message) {
@@ -157,6 +159,49 @@ void WebServer::stop() {
 
 void WebServer::wait() {
   if (thread_.joinable()) thread_.join();
+}
+
+namespace {
+// A request read from one string, the response written to another.
+class StringStream : public httplib::Stream {
+ public:
+  StringStream(const std::string& in, std::string remote) : in_(in), remote_(std::move(remote)) {}
+  bool is_readable() const override { return true; }
+  bool is_writable() const override { return true; }
+  ssize_t read(char* ptr, size_t size) override {
+    const size_t n = std::min(size, in_.size() - pos_);
+    in_.copy(ptr, n, pos_);
+    pos_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    out.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { ip = remote_, port = 50000; }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { ip = "127.0.0.1", port = 8080; }
+  socket_t socket() const override { return INVALID_SOCKET; }
+  std::string out;
+
+ private:
+  const std::string& in_;
+  size_t pos_ = 0;
+  std::string remote_;
+};
+// process_request is protected; a pointer to it taken through a derived class may be called on
+// any httplib::Server (also an SSLServer), without a cast.
+struct ServerAccess : httplib::Server {
+  using httplib::Server::process_request;
+};
+}  // namespace
+
+std::string WebServer::handle_request(const std::string& raw, const std::string& remote_addr) {
+  StringStream strm(raw, remote_addr);
+  bool closed = false;
+  (server_.get()->*(&ServerAccess::process_request))(strm, true, closed, [&](httplib::Request& req) {
+    req.remote_addr = remote_addr;
+  });
+  return strm.out;
 }
 
 bool WebServer::origin_ok(const httplib::Request& req) const {

@@ -56,6 +56,9 @@ class WebServer {
   void stop();
   /// Blocks until stop() (for `sram serve`).
   void wait();
+  /// Answers one raw HTTP/1.1 request in memory through the same parsing, routing and handlers
+  /// as a served one, and returns the raw response. No socket and no thread (the fuzzer's entry).
+  std::string handle_request(const std::string& raw, const std::string& remote_addr = "127.0.0.1");
 
   EventHub& hub() { return *hub_; }
   Store& store() { return *store_; }
