@@ -1,6 +1,7 @@
 // Every input the fuzzers found (tests/fuzz/regressions/<target>/, one file per finding, named
 // after what it broke) fed to the reader it broke: each must end in one clear sram::InputError,
-// not a crash, a sanitizer report, a hang or another exception. The ASan/UBSan build
+// not a crash, a sanitizer report, a hang or another exception (a former hang, slow_*, may also
+// be accepted: it must finish). The ASan/UBSan build
 // (tests/sanitize.sh) is what proves "no undefined behaviour" for them.
 #include <gtest/gtest.h>
 
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "app/cell/cell_config.hpp"
 #include "app/io/camera_yaml.hpp"
 #include "app/io/dataset_reader.hpp"
 #include "app/io/observations_csv.hpp"
@@ -36,6 +38,7 @@ const std::map<std::string, std::function<void(const std::string&)>>& readers() 
   static const std::map<std::string, std::function<void(const std::string&)>> r{
       {"dxf", [](const std::string& t) { sram::find_parts(sram::parse_dxf(t, "fuzz.dxf").primitives, 0.01); }},
       {"camera_yaml", [](const std::string& t) { parse_camera_yaml(t, "fuzz/CAMERA.yaml"); }},
+      {"cell_yaml", [](const std::string& t) { parse_cell_config(t, "/fuzz/cells/cell.yaml"); }},
       {"observations_csv", [](const std::string& t) { read_observations_csv(t, "fuzz.csv"); }},
       {"scenario",
        [](const std::string& t) {
@@ -71,13 +74,16 @@ TEST(FuzzRegressions, EveryFoundInputIsAClearInputError) {
   int inputs = 0;
   for (const auto& target : fs::directory_iterator(dir)) {
     const std::string name = target.path().filename().string();
+    if (name == "web") continue;  // HTTP requests: replayed by test_web (WebFuzzRegressions)
     ASSERT_TRUE(readers().count(name)) << "no reader for regressions/" << name;
     for (const auto& file : fs::directory_iterator(target.path())) {
       SCOPED_TRACE(file.path().string());
       const std::string text = slurp(file.path());
+      // A hang found by the fuzzer (slow_*) may be a valid input: it must only finish.
+      const bool hang = file.path().filename().string().rfind("slow_", 0) == 0;
       try {
         readers().at(name)(text);
-        ADD_FAILURE() << "accepted without an error";
+        if (!hang) ADD_FAILURE() << "accepted without an error";
       } catch (const sram::InputError& e) {
         EXPECT_GT(std::string(e.what()).size(), 10u);
       } catch (const std::exception& e) {

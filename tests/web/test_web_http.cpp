@@ -454,3 +454,30 @@ TEST(WebAuth, PasswordHashAndUsersFile) {
   EXPECT_THROW(load_users(f.string()), std::runtime_error);
   fs::remove(f);
 }
+
+// Every request the fuzzer (tests/fuzz/fuzz_web.cpp) found, through WebServer::handle_request on
+// the simulated cell: an HTTP answer that is not a 500, and a JSON body where one is sent
+// ("{{csrf}}" in a request stands for the session's CSRF token, as in the fuzzer).
+TEST_F(Fixture, WebFuzzRegressionsGetAClearAnswer) {
+  start(false);
+  const std::string session = server->handle_request("GET /api/session HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  ASSERT_NE(session.find("\r\n\r\n"), std::string::npos) << session;
+  const std::string csrf = json::parse(session.substr(session.find("\r\n\r\n") + 4)).at("csrf").get<std::string>();
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(SRAM_SOURCE_DIR) / "tests/fuzz/regressions/web")) {
+    SCOPED_TRACE(e.path().string());
+    std::ifstream in(e.path(), std::ios::binary);
+    std::string req((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (size_t at; (at = req.find("{{csrf}}")) != std::string::npos;) req.replace(at, 8, csrf);
+    const std::string res = server->handle_request(req);
+    ASSERT_EQ(res.rfind("HTTP/1.1 ", 0), 0u) << res.substr(0, 200);
+    EXPECT_NE(res.rfind("HTTP/1.1 500", 0), 0u) << res.substr(0, 400);
+    const auto body = res.find("\r\n\r\n");
+    if (res.find("application/json") < body) {
+      const json j = json::parse(res.substr(body + 4), nullptr, false);
+      EXPECT_FALSE(j.is_discarded()) << res.substr(0, 400);
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 1);
+}
