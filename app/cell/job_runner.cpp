@@ -80,7 +80,7 @@ struct JobRunner::Impl {
     if (sm.complete(now(), detail, &tr)) log(tr);
   }
   CommandAnswer apply(PackmlCommand c, uint64_t id, const char* detail);
-  void open_devices(std::unique_lock<std::mutex>& lock);
+  void connect_devices(std::unique_lock<std::mutex>& lock);
   void build_runtime();
   void stop_runtime_and_report(std::unique_lock<std::mutex>& lock);
   bool at_rest(const TelemetrySnapshot& t);
@@ -88,6 +88,9 @@ struct JobRunner::Impl {
   void finish_summary();
   void tick(std::unique_lock<std::mutex>& lock);
   void loop();
+  JobStatus snapshot() const;   // the lock held
+  size_t notified_states = 0, notified_faults = 0;
+  double last_progress = -1;
 };
 
 CommandAnswer JobRunner::Impl::apply(PackmlCommand c, uint64_t id, const char* detail) {
@@ -118,7 +121,9 @@ CommandAnswer JobRunner::Impl::apply(PackmlCommand c, uint64_t id, const char* d
   return a;
 }
 
-void JobRunner::Impl::open_devices(std::unique_lock<std::mutex>& lock) {
+// The factory (device_factory's open_devices behind it) opens the cell's devices; the lock is
+// released meanwhile so that status() keeps answering.
+void JobRunner::Impl::connect_devices(std::unique_lock<std::mutex>& lock) {
   if (devices_open) return;
   const Scenario job = setup->scenario;
   busy = true;
@@ -200,12 +205,15 @@ void JobRunner::Impl::follow_faults(const TelemetrySnapshot& t) {
   // Fault events as the recorder saw them (every cycle's row), so short ones are not missed.
   for (const FaultEvent& e : recording->fault_events(fault_rows_seen, &fault_rows_seen)) {
     const std::string effect = fault_effect(e.fault);
-    faults.push_back({now(), e.t_s, e.fault, effect, sm.state()});
+    faults.push_back({now(), e.t_s, e.cycle_t_s, e.fault, effect, sm.state()});
     if (effect == "abort") pending_abort = e.fault;
     if (effect == "hold" && pending_hold == FaultCode::None) pending_hold = e.fault;
   }
   // The loop switches its own mode on a supervisor verdict (Hold, Retract); the job follows.
-  if (t.mode == CycleMode::Retract && pending_abort == FaultCode::None && t.fault != FaultCode::None)
+  // (The telemetry's fault is only the newest cycle's, which may be a clamp by then: only an
+  // abort-type one is taken; otherwise the recorder's event of the abort follows within ms.)
+  if (t.mode == CycleMode::Retract && pending_abort == FaultCode::None && t.fault != FaultCode::None &&
+      std::string(fault_effect(t.fault)) == "abort")
     pending_abort = t.fault;
   char detail[64];
   const PackmlState s = sm.state();
@@ -235,7 +243,7 @@ void JobRunner::Impl::finish_summary() {
     summary["states"].push_back({{"t_s", r.t_s}, {"state", state_name(r.state)}, {"cause", r.cause}});
   summary["faults"] = nlohmann::json::array();
   for (const FaultRecord& f : faults)
-    summary["faults"].push_back({{"t_s", f.t_s}, {"job_t_s", f.job_t_s}, {"fault", fault_name(f.fault)},
+    summary["faults"].push_back({{"t_s", f.t_s}, {"job_t_s", f.job_t_s}, {"cycle_t_s", f.cycle_t_s}, {"fault", fault_name(f.fault)},
                                  {"effect", f.effect}, {"state", state_name(f.state)}});
   summary["final_state"] = state_name(sm.state());
   try {
@@ -260,7 +268,7 @@ void JobRunner::Impl::tick(std::unique_lock<std::mutex>& lock) {
   switch (s) {
     case PackmlState::Resetting: {
       try {
-        open_devices(lock);
+        connect_devices(lock);
         if (sm.state() != PackmlState::Resetting) return;
         build_runtime();
         complete("devices connected, runtime ready");
@@ -334,6 +342,19 @@ void JobRunner::Impl::loop() {
   std::unique_lock<std::mutex> lock(mu);
   while (!quit) {
     tick(lock);
+    if (options.on_progress && !busy) {
+      const double tn = now();
+      const bool news = states.size() != notified_states || faults.size() != notified_faults;
+      if (news || (running && tn - last_progress >= options.progress_period_s)) {
+        notified_states = states.size();
+        notified_faults = faults.size();
+        last_progress = tn;
+        const JobStatus st = snapshot();
+        lock.unlock();
+        options.on_progress(st);
+        lock.lock();
+      }
+    }
     changed.wait_for(lock, std::chrono::milliseconds(5));
   }
 }
@@ -390,7 +411,7 @@ LocateReport JobRunner::locate() {
     return rep;
   }
   try {
-    impl_->open_devices(lock);
+    impl_->connect_devices(lock);
   } catch (const std::exception& e) {
     rep.error = e.what();
     return rep;
@@ -453,6 +474,24 @@ bool JobRunner::accept_seed(std::string* reason) {
   return true;
 }
 
+bool JobRunner::accept_seed(const LocateReport& seed, const cv::Mat& image, std::string* reason) {
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    std::string why;
+    if (!impl_->setup) why = "no job loaded";
+    else if (!seed.ok) why = "the seed is not usable: " + seed.error;
+    else if (impl_->running || impl_->busy) why = "the job is running";
+    if (!why.empty()) {
+      if (reason) *reason = why;
+      return false;
+    }
+    impl_->located = seed;
+    impl_->have_located = true;
+    impl_->frame = image;
+  }
+  return accept_seed(reason);
+}
+
 void JobRunner::accept_config_prior() {
   std::lock_guard<std::mutex> lock(impl_->mu);
   if (!impl_->setup) throw InputError("accept prior: no job loaded");
@@ -484,6 +523,11 @@ CommandAnswer JobRunner::command(const std::string& name, uint64_t id) {
 
 JobStatus JobRunner::status() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
+  return impl_->snapshot();
+}
+
+JobStatus JobRunner::Impl::snapshot() const {
+  const Impl* impl_ = this;
   JobStatus st;
   st.state = impl_->sm.state();
   st.allowed = impl_->sm.allowed();

@@ -33,6 +33,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/cell/cell_devices.hpp"
 #include "app/io/scenario.hpp"
 #include "contact/devices/force_sensor.hpp"
 #include "control/devices/robot.hpp"
@@ -46,22 +47,10 @@
 
 namespace sram::app {
 
-/// The devices of a cell for one job, as the device factory opens them (drivers or simulated
-/// peers / twins; the simulated ones need the job's truth).
-struct CellDevices {
-  std::unique_ptr<Robot> robot;
-  std::unique_ptr<ForceSensor> force_sensor;
-  std::unique_ptr<CameraDevice> camera;
-  CameraModel camera_model;              // intrinsics + table extrinsics (CAMERA.yaml)
-  SafetyLimits safety;                   // safety.* of CELL.yaml
-  DeviceStepper* stepper = nullptr;      // in-process twins: advanced by the loop (else null)
-  std::string cell_name = "cell";        // for summary.json
-  bool simulated = false;                // truth.* of the job may be used (errors, figures)
-  std::vector<std::shared_ptr<void>> keep_alive;   // simulated peers and their worlds
-};
-
 /// Opens the cell's devices for a job; throws InputError naming the device and key on failure.
 using DeviceFactory = std::function<CellDevices(const Scenario& job)>;
+
+struct JobStatus;
 
 struct JobRunnerOptions {
   std::string out_dir = "runs/job";      // dataset (out_dir/dataset), summary.json, fig6/fig7.png
@@ -69,6 +58,12 @@ struct JobRunnerOptions {
   int fifo_priority = 80;                // the loop thread's SCHED_FIFO priority (0: do not ask)
   double rest_s = 0.1;                   // the command unchanged this long: the robot is at rest
   double act_timeout_s = 5.0;            // an acting state that does not finish: completed anyway, said so
+  /// Progress for a screen or a push channel: called on the runner's job thread (never the control
+  /// loop's, never under the runner's lock) at once after each transition or fault and otherwise
+  /// every progress_period_s while the loop runs. It may call status() / command(); it should
+  /// return quickly (the job's acting states wait for it).
+  std::function<void(const JobStatus&)> on_progress;
+  double progress_period_s = 0.1;
 };
 
 /// The camera's seed, shown to the operator before a job starts. Units of the contract (mm, deg).
@@ -99,7 +94,8 @@ struct StateRecord {
 
 struct FaultRecord {
   double t_s = 0;                        // runner time when the job thread saw it
-  double job_t_s = 0;                    // job time of the control cycle that raised it
+  double job_t_s = 0;                    // path time of the control cycle that raised it
+  double cycle_t_s = 0;                  // job clock of that cycle (the recording's timestamp)
   FaultCode fault = FaultCode::None;
   std::string effect;                    // "abort", "hold", "clamp", "freeze"
   PackmlState state = PackmlState::Stopped;  // the state it happened in
@@ -138,6 +134,10 @@ class JobRunner {
   bool accept_seed(std::string* reason = nullptr);
   /// The job's own prior (prior.rho0 / prior.P0_sigma) instead of the camera.
   void accept_config_prior();
+  /// A seed the caller located itself (the operator app locates on the frame it shows and lets the
+  /// operator pick one candidate of an ambiguous result); `image` goes into the dataset's cam0.
+  /// False (with reason) when `seed.ok` is not set, no job is loaded or the job is running.
+  bool accept_seed(const LocateReport& seed, const cv::Mat& image, std::string* reason = nullptr);
 
   /// A PackML command with the sender's id (0: none). Never blocks on the loop.
   CommandAnswer command(PackmlCommand c, uint64_t id);
