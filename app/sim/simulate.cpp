@@ -127,6 +127,10 @@ void write_simulation_outputs(const SimulationReport& r, const std::string& out_
 std::string summary_table(const nlohmann::json& j) {
   char buf[2048];
   auto v = [&](const char* key, int i) { return j[key][i].is_null() ? std::nan("") : j[key][i].get<double>(); };
+  // A job run in real time (sram run) has no realtime factor: the line then says so.
+  const std::string realtime = j["realtime_factor"].is_null()
+                                   ? std::string("   (run in real time)")
+                                   : "   realtime factor " + std::to_string(std::lround(j["realtime_factor"].get<double>()));
   std::snprintf(buf, sizeof buf,
                 "                 dx [mm]   dy [mm]  theta [deg]  dr [mm]\n"
                 "  true         %8.4f  %8.4f  %10.4f  %8.4f\n"
@@ -137,7 +141,7 @@ std::string summary_table(const nlohmann::json& j) {
                 "  NEES %.2f   converged: %s   observations: %d\n"
                 "  path error RMS  nominal %.4f mm   sram %.4f mm  (ratio %.3f)\n"
                 "  path error max  nominal %.4f mm   sram %.4f mm\n"
-                "  SRAM update     median %.1f us  p99 %.1f us   realtime factor %.0f\n",
+                "  SRAM update     median %.1f us  p99 %.1f us%s\n",
                 v("rho_true", 0), v("rho_true", 1), v("rho_true", 2), v("rho_true", 3), v("rho_seed", 0),
                 v("rho_seed", 1), v("rho_seed", 2), v("rho_seed", 3), v("rho_final", 0), v("rho_final", 1),
                 v("rho_final", 2), v("rho_final", 3), v("error_final", 0), v("error_final", 1), v("error_final", 2),
@@ -148,7 +152,7 @@ std::string summary_table(const nlohmann::json& j) {
                 j["path_error_rms_ratio"].is_null() ? std::nan("") : j["path_error_rms_ratio"].get<double>(),
                 j["path_error_max_mm"]["nominal"].get<double>(), j["path_error_max_mm"]["sram"].get<double>(),
                 j["sram_update_us"]["median"].get<double>(), j["sram_update_us"]["p99"].get<double>(),
-                j["realtime_factor"].is_null() ? std::nan("") : j["realtime_factor"].get<double>());
+                realtime.c_str());
   return buf;
 }
 
