@@ -84,16 +84,26 @@ bool AravisCamera::grab(cv::Mat& image, int64_t& stamp_ns, std::string& error, i
     error = name() + ": not open";
     return false;
   }
-  GError* err = nullptr;
-  ArvBuffer* buffer = arv_camera_acquisition(camera_, static_cast<guint64>(timeout_ms) * 1000, &err);
-  if (!buffer) {
-    error = name() + ": no frame within " + std::to_string(timeout_ms) + " ms (" + take_error(err) + ")";
-    return false;
+  // A GigE frame missing packets (a busy receiver drops UDP datagrams) is counted and the next
+  // frame taken, until a whole one comes or the timeout is spent.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  ArvBuffer* buffer = nullptr;
+  for (;;) {
+    GError* err = nullptr;
+    const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
+    buffer = left.count() > 0 ? arv_camera_acquisition(camera_, static_cast<guint64>(left.count()), &err) : nullptr;
+    if (!buffer) {
+      error = name() + ": no whole frame within " + std::to_string(timeout_ms) + " ms (" +
+              (err ? take_error(err) : std::to_string(incomplete_frames_) + " incomplete") + ")";
+      return false;
+    }
+    if (arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS) break;
+    ++incomplete_frames_;
+    error = name() + ": frame incomplete (status " + std::to_string(arv_buffer_get_status(buffer)) + ")";
+    g_object_unref(buffer);
   }
   bool ok = false;
-  if (arv_buffer_get_status(buffer) != ARV_BUFFER_STATUS_SUCCESS) {
-    error = name() + ": frame incomplete (status " + std::to_string(arv_buffer_get_status(buffer)) + ")";
-  } else {
+  {
     size_t size = 0;
     const void* data = arv_buffer_get_image_data(buffer, &size);
     int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);

@@ -21,6 +21,8 @@ class AravisCamera final : public CameraDevice {
   AravisCamera& operator=(const AravisCamera&) = delete;
   bool open(std::string& error, int timeout_ms = 2000);
   bool grab(cv::Mat& image, int64_t& stamp_ns, std::string& error, int timeout_ms = 1000) override;
+  /// Frames that came incomplete (missing packets) and were skipped by grab().
+  long incomplete_frames() const { return incomplete_frames_; }
   int width() const override { return width_; }
   int height() const override { return height_; }
   std::string name() const override { return "aravis " + device_; }
@@ -30,6 +32,7 @@ class AravisCamera final : public CameraDevice {
   std::string device_;
   ArvCamera* camera_ = nullptr;
   int width_ = 0, height_ = 0;
+  long incomplete_frames_ = 0;
   std::string model_;
 };
 
