@@ -62,7 +62,9 @@ void EventHub::stop() {
 }
 
 std::string EventHub::frame_sse(const std::string& event, const json& data) {
-  return with_seq(event, data.dump());
+  // A fault cause or a file name may quote bytes that are not UTF-8: replaced, never a throw on
+  // the hub's thread (the same finding as send_json's).
+  return with_seq(event, data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 // Numbers a message (m_ held by every caller, so that numbers follow the order of delivery).

@@ -45,7 +45,9 @@ struct Stmt {
   }
 };
 
-std::string dump(const json& j, const char* key) { return j.contains(key) ? j[key].dump() : "null"; }
+std::string dump(const json& j, const char* key) {
+  return j.contains(key) ? j[key].dump(-1, ' ', false, json::error_handler_t::replace) : "null";
+}
 
 json parse_or_null(const std::string& text) {
   if (text.empty()) return nullptr;

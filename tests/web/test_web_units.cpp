@@ -42,6 +42,26 @@ TEST(EventHub, StateMessagesInOrderAndASlowClientIsDroppedNotBlocking) {
   hub.disconnect(reader);
 }
 
+// A state message quoting bytes that are not UTF-8 (a fault cause naming an uploaded file) goes
+// out with them replaced; it does not throw on the publisher.
+TEST(EventHub, NonUtf8BytesInAStateMessageAreReplacedNotThrown) {
+  RuntimeCellConfig sc;
+  sc.base_job = std::string(SRAM_SOURCE_DIR) + "/data/jobs/paper.yaml";
+  sc.fifo_priority = 0;
+  RuntimeCell cell(sc);
+  EventHub hub(cell, [] { return nlohmann::json{{"hello", 1}}; }, 100);
+  auto reader = hub.connect();
+  EXPECT_NO_THROW(hub.publish_state("alarm", {{"cause", std::string("part\xff\xfe.dxf")}}));
+  std::string got, out;
+  // Heartbeats keep coming: read until the alarm is there, for at most 2 s.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (got.find("event: alarm") == std::string::npos && std::chrono::steady_clock::now() < until)
+    if (hub.next(reader, out, std::chrono::milliseconds(100))) got += out;
+  EXPECT_NE(got.find("event: alarm"), std::string::npos) << got;
+  EXPECT_NE(got.find("part\xef\xbf\xbd\xef\xbf\xbd.dxf"), std::string::npos) << got;  // U+FFFD twice
+  hub.disconnect(reader);
+}
+
 TEST(Uploads, NamesThatWouldLeaveTheFolderAreRefused) {
   const std::vector<std::string> dxf = {".dxf"};
   EXPECT_EQ(upload_name_error("part_1-a.DXF", dxf), "");
