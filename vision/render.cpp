@@ -36,30 +36,9 @@ std::vector<cv::Point2d> image_polygon(const Loop& loop, const Eigen::Vector3d& 
 // covered length of every pixel is exact, so the only sampling is S per pixel in y.
 // (cv::fillPoly sets whole pixels and includes the boundary, a half-pixel dilation.)
 void add_coverage(cv::Mat& coverage, const std::vector<std::vector<cv::Point2d>>& polys, int S) {
-  const int lines = coverage.rows * S;
-  auto line_y = [S](int l) { return (l + 0.5) / S - 0.5; };  // pixel i spans [i - 0.5, i + 0.5]
-  std::vector<std::vector<double>> xs(lines);
-  for (const auto& poly : polys) {
-    for (size_t i = 0; i < poly.size(); ++i) {
-      const cv::Point2d a = poly[i], b = poly[(i + 1) % poly.size()];
-      if (a.y == b.y) continue;
-      const double lo = std::min(a.y, b.y), hi = std::max(a.y, b.y);
-      // Scanlines with lo <= y < hi (half-open, so a shared vertex counts once).
-      const int l0 = std::max(0, static_cast<int>(std::ceil((lo + 0.5) * S - 0.5)));
-      for (int l = l0; l < lines && line_y(l) < hi; ++l) {
-        const double y = line_y(l);
-        if (y < lo) continue;
-        xs[l].push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
-      }
-    }
-  }
-  const double w = 1.0 / S;
-  for (int l = 0; l < lines; ++l) {
-    auto& v = xs[l];
-    if (v.size() < 2) continue;
-    std::sort(v.begin(), v.end());
-    add_scanline_coverage(coverage.ptr<float>(l / S), coverage.cols, v, w);
-  }
+  const std::vector<std::vector<double>> xs = scanline_crossings(polys, coverage.rows, S);
+  for (size_t l = 0; l < xs.size(); ++l)
+    add_scanline_coverage(coverage.ptr<float>(static_cast<int>(l) / S), coverage.cols, xs[l], 1.0 / S);
 }
 
 void add_clutter(cv::Mat& img, const cv::Mat& keep_out, const RenderOptions& o, std::mt19937& rng) {

@@ -16,31 +16,6 @@ namespace {
 
 using Intervals = std::vector<std::vector<double>>;  // per scanline: sorted [x0, x1) pairs
 
-// Even-odd crossings of the polygons on each scanline, as pairs (half-open in y so a vertex
-// shared by two edges counts once).
-Intervals scan(const std::vector<std::vector<cv::Point2d>>& polys, int rows, int S) {
-  const int lines = rows * S;
-  Intervals xs(lines);
-  auto line_y = [S](int l) { return (l + 0.5) / S - 0.5; };
-  for (const auto& poly : polys) {
-    for (size_t i = 0; i < poly.size(); ++i) {
-      const cv::Point2d a = poly[i], b = poly[(i + 1) % poly.size()];
-      if (a.y == b.y) continue;
-      const double lo = std::min(a.y, b.y), hi = std::max(a.y, b.y);
-      const int l0 = std::max(0, static_cast<int>(std::ceil((lo + 0.5) * S - 0.5)));
-      for (int l = l0; l < lines && line_y(l) < hi; ++l) {
-        const double y = line_y(l);
-        if (y < lo) continue;
-        xs[l].push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
-      }
-    }
-  }
-  for (auto& v : xs) {
-    std::sort(v.begin(), v.end());
-    if (v.size() % 2) v.pop_back();
-  }
-  return xs;
-}
 
 // Each convex polygon's own [min, max] crossing on each scanline (pairs may overlap).
 Intervals scan_convex(const std::vector<std::vector<cv::Point2d>>& polys, int rows, int S) {
@@ -193,9 +168,9 @@ cv::Mat render_scene(const Part& drawn, const Eigen::Vector3d& pose, const Camer
   };
   add_loop(part.outer);
   for (const Loop& h : part.holes) add_loop(h);
-  const Intervals top_iv = scan(top_polys, size.height, S);
+  const Intervals top_iv = scanline_crossings(top_polys, size.height, S);
   Intervals all_iv = top_iv;
-  unite(all_iv, scan(foot_polys, size.height, S));
+  unite(all_iv, scanline_crossings(foot_polys, size.height, S));
   unite(all_iv, scan_convex(quads, size.height, S));
   const cv::Mat c_top = coverage(top_iv, size, S), c_all = coverage(all_iv, size, S);
 

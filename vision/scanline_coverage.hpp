@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core.hpp>
 #include <vector>
 
 namespace sram {
@@ -23,6 +24,33 @@ inline void add_scanline_coverage(float* row, int width, const std::vector<doubl
     for (int i = i0 + 1; i < i1; ++i) row[i] += static_cast<float>(weight);
     if (i1 < width) row[i1] += static_cast<float>(weight * (x1 - i1));
   }
+}
+
+/// Even-odd crossings of the polygons (px) with the `rows * S` scanlines y = (l + 0.5) / S - 0.5,
+/// sorted per scanline and in pairs (half-open in y, so a vertex shared by two edges counts once).
+inline std::vector<std::vector<double>> scanline_crossings(const std::vector<std::vector<cv::Point2d>>& polys,
+                                                           int rows, int S) {
+  const int lines = rows * S;
+  std::vector<std::vector<double>> xs(lines);
+  auto line_y = [S](int l) { return (l + 0.5) / S - 0.5; };  // pixel i spans [i - 0.5, i + 0.5]
+  for (const auto& poly : polys) {
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const cv::Point2d a = poly[i], b = poly[(i + 1) % poly.size()];
+      if (a.y == b.y) continue;
+      const double lo = std::min(a.y, b.y), hi = std::max(a.y, b.y);
+      const int l0 = std::max(0, static_cast<int>(std::ceil((lo + 0.5) * S - 0.5)));
+      for (int l = l0; l < lines && line_y(l) < hi; ++l) {
+        const double y = line_y(l);
+        if (y < lo) continue;
+        xs[l].push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
+      }
+    }
+  }
+  for (auto& v : xs) {
+    std::sort(v.begin(), v.end());
+    if (v.size() % 2) v.pop_back();
+  }
+  return xs;
 }
 
 }  // namespace sram
