@@ -118,7 +118,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   std::vector<AreaMoments> whole_m;
   std::vector<size_t> merged_regions;  // indices in seg.regions, found at radius 0
   double largest = 0, opening = 0;
-  bool cut = false, merged = false;
+  bool cut = false;
   for (const double radius : {0.0, 3.0, 5.0, 8.0, 12.0, 17.0}) {
     if (radius > 0) {
       if (merged_regions.empty()) break;
@@ -137,7 +137,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
     }
     whole.clear();
     whole_m.clear();
-    cut = merged = false;
+    cut = false;
     largest = 0;
     for (size_t i = 0; i < regions.size(); ++i) {
       const Region& r = regions[i];
@@ -151,9 +151,8 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
       if (std::abs(ratio - 1.0) <= o.area_tolerance) {
         whole.push_back(&r);
         whole_m.push_back(m);
-      } else if (ratio > 1.0 && ratio < 4.0) {
-        merged = true;
-        if (radius == 0) merged_regions.push_back(i);
+      } else if (ratio > 1.0 && ratio < 4.0 && radius == 0) {
+        merged_regions.push_back(i);
       }
     }
     opening = radius;
