@@ -13,7 +13,7 @@ add_compile_options(-Wall -Wextra -Wno-deprecated-copy -Wno-class-memaccess)
 option(SRAM_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
 if(SRAM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer -g)
+                      -fno-omit-frame-pointer -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 # Sanitizer builds of the test suite (tests/sanitize.sh): address (ASan + UBSan) or thread (TSan:
