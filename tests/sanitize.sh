@@ -4,6 +4,8 @@
 #   tests/sanitize.sh thread    build-tsan/: the tests that start threads with TSan (ctest -L threads;
 #                               CMakeLists.txt threads_filter_<suite> says which)
 #   tests/sanitize.sh all       both
+#   SRAM_ASAN_SUITES="app web"  the address stage builds and runs only these suites (test_<suite>,
+#                               ctest -L suite_<suite>); default: all of them
 # Any sanitizer report stops the test that made it (halt_on_error / abort) and fails the stage.
 # Uses ccache when it is installed; SRAM_JOBS sets the build parallelism (default: nproc).
 set -uo pipefail
@@ -27,14 +29,24 @@ stage() {
   # fast (the instrumentation dominates); -g1 (CMakeLists.txt) keeps file:line in the reports.
   cmake -S "$root" -B "$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
     -DSRAM_SANITIZE="$kind" "${launcher[@]}" >/dev/null || return 1
-  local t0=$SECONDS
-  cmake --build "$dir" -j"$jobs" >"$dir.build.log" 2>&1 || { tail -40 "$dir.build.log"; return 1; }
+  local t0=$SECONDS targets=() labels=()
+  if [ "$kind" = address ] && [ -n "${SRAM_ASAN_SUITES:-}" ]; then
+    for s in $SRAM_ASAN_SUITES; do targets+=(--target "test_$s"); labels+=("suite_$s"); done
+  fi
+  cmake --build "$dir" "${targets[@]}" -j"$jobs" >"$dir.build.log" 2>&1 || { tail -40 "$dir.build.log"; return 1; }
   echo "== sanitize $kind: built in $((SECONDS - t0)) s; tests"
+  t0=$SECONDS
   if [ "$kind" = thread ]; then
     ctest --test-dir "$dir" -L threads --output-on-failure -j"$jobs"
+  elif [ ${#labels[@]} -gt 0 ]; then
+    local IFS='|'
+    ctest --test-dir "$dir" -L "^(${labels[*]})\$" --output-on-failure -j"$jobs"
   else
     ctest --test-dir "$dir" --output-on-failure -j"$jobs"
   fi
+  local rc=$?
+  echo "== sanitize $kind: tests ran in $((SECONDS - t0)) s"
+  return $rc
 }
 
 case "${1:-all}" in
