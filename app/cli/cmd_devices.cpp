@@ -12,6 +12,7 @@
 #include "app/cell/device_factory.hpp"
 #include "app/cell/sim_peers.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "registration/error.hpp"
 
 namespace sram::app {
@@ -118,7 +119,7 @@ void add_devices_command(CLI::App& app) {
   auto args = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("devices", "Connect to every device of a cell, read for a while, print JSON (moves nothing)");
   cmd->add_option("CELL", args->cell, "CELL.yaml")->required();
-  cmd->add_option("--seconds", args->seconds, "How long to read each device (default 1)")->check(CLI::Range(0.01, 3600.0));
+  cmd->add_option("--seconds", args->seconds, "How long to read each device (default 1)")->check(at_least(0.01, 3600));
   cmd->add_flag("--sim", args->sim, "Start the simulated EGM controller and Net F/T on 127.0.0.1 first");
   cmd->callback([args] {
     CellConfig cell = load_cell_config(args->cell);   // a wrong key or value: one error, exit 2

@@ -34,7 +34,7 @@ void add_locate_command(CLI::App& app) {
   cmd->add_option("--camera", args->camera, "CAMERA.yaml (intrinsics and table_extrinsics)")->required();
   cmd->add_option("--thickness", args->thickness,
                   "Part thickness in mm: the visible top-face edge lies this far above the table (default 0)")
-      ->check(CLI::Range(0.0, 200.0));
+      ->check(at_least(0, 200));
   cmd->add_option("--out", args->out, "Write the JSON here instead of printing it");
   cmd->callback([args] {
     const CameraModel cam = read_camera_yaml(args->camera);

@@ -9,6 +9,7 @@
 #include "app/cell/job_cell.hpp"
 #include "app/cell/job_runner.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/validators.hpp"
 #include "app/report/report.hpp"
 #include "app/sim/simulate.hpp"
 #include "registration/error.hpp"
@@ -43,7 +44,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--config-prior", args->config_prior, "Seed from the job's prior.* instead of the camera");
   cmd->add_option("--out", args->out, "Output folder (default runs/<job-name>-run)");
   cmd->add_option("--set", args->sets, "Override a job key: dotted.key=value (repeatable)");
-  cmd->add_option("--timeout", args->timeout_s, "Give up (hold, stop) after this many seconds (0: job length + 60 s)");
+  cmd->add_option("--timeout", args->timeout_s, "Give up (hold, stop) after this many seconds (0: job length + 60 s)")
+      ->check(at_least(0, 86400));
   cmd->callback([args] {
     const Scenario job_peek = load_scenario(args->job, args->sets);
     const std::string out = args->out.empty() ? "runs/" + job_peek.name + "-run" : args->out;

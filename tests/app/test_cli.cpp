@@ -264,6 +264,10 @@ TEST_F(Cli, NumericOptionsSayWhatTheyAccept) {
       {"calibrate camera a.png --board 9x6 --square -1", "--square: must be greater than 0, got -1"},
       {"calibrate tool --diameter 0 --tolerance 0.1", "--diameter: must be greater than 0, got 0"},
       {"calibrate tool --diameter 10 --tolerance -0.1", "--tolerance: must be at least 0, got -0.1"},
+      {"locate x.png --part " + dxf + " --camera c.yaml --thickness -1",
+       "--thickness: must be between 0 and 200, got -1"},
+      {"devices c.yaml --seconds 0", "--seconds: must be between 0.01 and 3600, got 0"},
+      {"run c.yaml --job j.yaml --timeout -5", "--timeout: must be between 0 and 86400, got -5"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE("sram " + c.args);
