@@ -48,13 +48,13 @@ void ControlCycle::ingest(int64_t now_ns) {
   (void)now_ns;
   if (!commanded_) return;  // nothing commanded yet: nothing to pair a measurement with
   ForceSample f;
-  if (force_sensor_.read(f)) force_ = f; else ++stale_force_;
+  if (force_sensor_.read(f)) force_ = f; else stale_force_.fetch_add(1, std::memory_order_relaxed);
   RobotPose p;
   if (robot_.read(p)) {
     feedback_ = p;
     have_feedback_ = true;
   } else {
-    ++stale_pose_;
+    stale_pose_.fetch_add(1, std::memory_order_relaxed);
   }
   const CycleMode mode = mode_.load(std::memory_order_relaxed);
   // f = -F . u_n: the force on the tool along the planned normal of the sample commanded.

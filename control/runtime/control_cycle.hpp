@@ -121,8 +121,9 @@ class ControlCycle {
   bool estimate_used() const { return estimate_used_; }
   const SupervisorVerdict& last_verdict() const { return verdict_; }
   /// Robot / force reads that returned nothing new (counted, the previous value is reused).
-  uint64_t stale_force_reads() const { return stale_force_; }
-  uint64_t stale_pose_reads() const { return stale_pose_; }
+  /// Atomic: the loop thread counts, JobRuntime::stats() reads them from another thread.
+  uint64_t stale_force_reads() const { return stale_force_.load(std::memory_order_relaxed); }
+  uint64_t stale_pose_reads() const { return stale_pose_.load(std::memory_order_relaxed); }
   const ControlCycleConfig& config() const { return config_; }
 
  private:
@@ -167,7 +168,8 @@ class ControlCycle {
   double correction_mm_ = 0, retracted_mm_ = 0;
   SupervisorVerdict verdict_;
   RecordRow row_;
-  uint64_t stale_force_ = 0, stale_pose_ = 0, force_lost_prev_ = 0, late_replies_prev_ = 0;
+  std::atomic<uint64_t> stale_force_{0}, stale_pose_{0};
+  uint64_t force_lost_prev_ = 0, late_replies_prev_ = 0;
   bool estimate_consistent_ = true;
   Vec4 sigma_estimate_ = Vec4::Zero();  // honest 1-sigma of the newest estimate (telemetry)
   double loss_rate_per_s_ = 0;
