@@ -456,6 +456,84 @@ LocateReport JobRunner::locate() {
   return rep;
 }
 
+namespace {
+struct ForceMean {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sigma = Eigen::Vector3d::Zero();
+  int n = 0;
+};
+// Polls the sensor for duration_s (it never blocks) and averages what arrives.
+ForceMean average_force(ForceSensor& sensor, double duration_s) {
+  ForceMean m;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  const auto end = Clock::now() + std::chrono::duration<double>(duration_s);
+  ForceSample s;
+  while (Clock::now() < end) {
+    while (sensor.read(s)) {
+      sum += s.force_N;
+      sum2 += s.force_N.cwiseProduct(s.force_N);
+      ++m.n;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  if (m.n > 0) {
+    m.mean = sum / m.n;
+    m.sigma = (sum2 / m.n - m.mean.cwiseProduct(m.mean)).cwiseMax(0.0).cwiseSqrt();
+  }
+  return m;
+}
+}  // namespace
+
+TareReport JobRunner::tare(double average_s, double settle_s) {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  TareReport rep;
+  if (!impl_->setup) rep.error = "tare: no job loaded (the cell's devices open for a job)";
+  else if (impl_->running || impl_->busy) rep.error = "tare: not while a job runs";
+  if (!rep.error.empty()) return rep;
+  try {
+    impl_->connect_devices(lock);
+  } catch (const std::exception& e) {
+    rep.error = e.what();
+    return rep;
+  }
+  ForceSensor* sensor = impl_->devices.force_sensor.get();
+  const bool stepped = impl_->devices.stepper != nullptr;
+  if (!sensor) {
+    rep.error = "tare: the cell has no force sensor";
+    return rep;
+  }
+  rep.device = sensor->name();
+  impl_->busy = true;
+  lock.unlock();
+  try {
+    if (stepped) {
+      // In-process twins only produce samples while the loop steps them: the bias is their last one.
+      sensor->tare();
+      rep.ok = true;
+    } else {
+      const ForceMean before = average_force(*sensor, average_s);
+      if (before.n == 0) {
+        rep.error = "tare: " + rep.device + " sent no sample in " + std::to_string(average_s) + " s";
+      } else {
+        sensor->tare();
+        average_force(*sensor, settle_s);  // samples in flight still carry the old bias
+        const ForceMean after = average_force(*sensor, average_s);
+        rep.bias_N = before.mean;
+        rep.sigma_N = before.sigma;
+        rep.samples_before = before.n;
+        rep.residual_N = after.mean;
+        rep.samples_after = after.n;
+        rep.ok = after.n > 0;
+        if (!rep.ok) rep.error = "tare: " + rep.device + " sent no sample after the bias command";
+      }
+    }
+  } catch (const std::exception& e) {
+    rep.error = e.what();
+  }
+  lock.lock();
+  impl_->busy = false;
+  return rep;
+}
+
 bool JobRunner::accept_seed(std::string* reason) {
   std::lock_guard<std::mutex> lock(impl_->mu);
   std::string why;

@@ -79,6 +79,17 @@ struct LocateReport {
   nlohmann::json json;                   // {"pose", "P", "sigma", "score", "ambiguous", "rho_seed", "sigma_seed", ...}
 };
 
+/// What a tare (software bias) of the force sensor did. Units: N, N m.
+struct TareReport {
+  bool ok = false;
+  std::string error;                     // why not (no job, running, device, no samples)
+  std::string device;                    // the sensor's name ("netft 127.0.0.1:49152", "sim")
+  Eigen::Vector3d bias_N = Eigen::Vector3d::Zero();       // mean load before the tare (removed)
+  Eigen::Vector3d residual_N = Eigen::Vector3d::Zero();   // mean load after it (what is left)
+  Eigen::Vector3d sigma_N = Eigen::Vector3d::Zero();      // sample std before the tare (noise)
+  int samples_before = 0, samples_after = 0;
+};
+
 struct CommandAnswer {
   bool accepted = false;
   bool duplicate = false;
@@ -138,6 +149,13 @@ class JobRunner {
   /// operator pick one candidate of an ambiguous result); `image` goes into the dataset's cam0.
   /// False (with reason) when `seed.ok` is not set, no job is loaded or the job is running.
   bool accept_seed(const LocateReport& seed, const cv::Mat& image, std::string* reason = nullptr);
+
+  /// Zeroes the force sensor out of contact (the device's software bias: Net F/T command 0x0042).
+  /// Only while no job runs; connects the devices if needed. Averages the samples for average_s
+  /// before and after, so the report says what load was removed and what is left (a real sensor
+  /// reads the tool's weight and drifts; the spindle's noise shows in sigma_N). Blocks the caller
+  /// for ~2 average_s + settle_s, never the loop.
+  TareReport tare(double average_s = 0.2, double settle_s = 0.05);
 
   /// A PackML command with the sender's id (0: none). Never blocks on the loop.
   CommandAnswer command(PackmlCommand c, uint64_t id);

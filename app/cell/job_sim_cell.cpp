@@ -166,6 +166,7 @@ CellDevices protocol_sim_cell(const Scenario& job, const ProtocolSimOptions& opt
       const Vec2 n = world->to_table(world->last_contact().contact_normal) - world->to_table(Vec2::Zero());
       w.force_N.head<2>() += push * n;
     }
+    w.force_N.z() += faults->force_offset_z_N.load(std::memory_order_relaxed);
     return w;
   };
   std::shared_ptr<SimPeers> peers = start_sim_peers(base, contact, sim.robot.position_noise_mm, job.seed);

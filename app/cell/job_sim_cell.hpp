@@ -57,6 +57,8 @@ struct PeerFaults {
   std::atomic<double> force_push_N{0.0};       // an extra push on the tool along the contact normal,
                                                // whatever the tool does (a collision: force over the limit)
   std::atomic<bool> force_zero{false};         // no load at all (contact lost)
+  std::atomic<double> force_offset_z_N{0.0};   // a constant load along the sensor's z (the tool's
+                                               // weight, or drift): what a tare removes
 };
 
 /// What a test gets to inject faults with, once the cell is open.

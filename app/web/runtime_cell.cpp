@@ -452,10 +452,11 @@ bool RuntimeCell::acknowledge(int alarm_id, const std::string& user) {
 }
 
 json RuntimeCell::tare_force_sensor() {
-  const JobStatus st = runner()->status();
-  if (st.running) throw FieldErrors("tare", std::string("not while a job runs (") + state_name(st.state) + ")");
-  // The simulated sensor has no offset: the bias removed is zero, as a real tare of an unloaded sensor.
-  return {{"bias_N", {0.0, 0.0, 0.0}}, {"device", "simulated force sensor"}};
+  const app::TareReport r = runner()->tare();
+  if (!r.ok) throw FieldErrors("tare", r.error);
+  auto v = [](const Eigen::Vector3d& x) { return json::array({x.x(), x.y(), x.z()}); };
+  return {{"bias_N", v(r.bias_N)}, {"residual_N", v(r.residual_N)}, {"sigma_N", v(r.sigma_N)},
+          {"samples", r.samples_before}, {"device", r.device}};
 }
 
 std::string RuntimeCell::camera_file() const {

@@ -190,6 +190,28 @@ bool has_state_with_cause(const JobStatus& s, PackmlState state, const std::stri
   return false;
 }
 
+// A tare over the Net F/T protocol (command 0x0042 to the simulated sensor): the tool's weight
+// (-4.9 N along z) is what the report says was removed, and what is left is the noise's mean.
+TEST(JobRunner, TareRemovesTheSensorsStaticLoadOverTheProtocol) {
+  Cell c = make_protocol_cell("tare");
+  c.peer_faults->force_offset_z_N = -4.9;
+  const TareReport r = c.runner->tare(0.2, 0.05);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_NE(r.device.find("netft"), std::string::npos) << r.device;
+  EXPECT_GT(r.samples_before, 50);  // 1 kHz for 0.2 s, on a loaded machine
+  EXPECT_GT(r.samples_after, 50);
+  EXPECT_NEAR(r.bias_N.z(), -4.9, 0.05);
+  EXPECT_NEAR(r.residual_N.z(), 0.0, 0.05);
+  EXPECT_EQ(c.peers->peers != nullptr, true);
+  // The runner refuses a tare while the job runs (the loop owns the sensor's readings then).
+  start_and_reach_contact(c);
+  const TareReport busy = c.runner->tare();
+  EXPECT_FALSE(busy.ok);
+  EXPECT_NE(busy.error.find("not while a job runs"), std::string::npos) << busy.error;
+  c.runner->command(PackmlCommand::Abort, 9);
+  EXPECT_TRUE(c.runner->wait_done(20));
+}
+
 TEST(JobRunner, CommandsAreRefusedWithAReasonAndRepeatedIdsAreHarmless) {
   Cell c = make_cell("refusals");
   CommandAnswer a = c.runner->command(PackmlCommand::Start, 10);

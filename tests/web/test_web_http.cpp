@@ -178,9 +178,15 @@ TEST_F(Fixture, WrongRoleIsRefused) {
   EXPECT_EQ(load->status, 403) << load->body;
   // The engineer may do all three.
   EXPECT_EQ(post("/api/recipes", recipe, eng)->status, 200);
-  EXPECT_EQ(post("/api/calibration/tare", json::object(), eng)->status, 200);
+  // A tare needs the cell's devices, which open for a job: refused with the reason before one.
+  auto no_job = post("/api/calibration/tare", json::object(), eng);
+  EXPECT_EQ(no_job->status, 400) << no_job->body;
+  EXPECT_NE(no_job->body.find("no job loaded"), std::string::npos) << no_job->body;
   auto saved = post("/api/job/load", {{"part", "parts/paper_part.dxf"}, {"recipe_name", "r1"}}, op);
   EXPECT_EQ(saved->status, 200) << saved->body;
+  auto tare = post("/api/calibration/tare", json::object(), eng);
+  EXPECT_EQ(tare->status, 200) << tare->body;
+  EXPECT_NE(tare->body.find("bias_N"), std::string::npos) << tare->body;
   // Stop and abort are every logged-in user's.
   auto abort = post("/api/command", {{"name", "abort"}, {"id", "a-1"}}, op);
   EXPECT_EQ(abort->status, 200) << abort->body;

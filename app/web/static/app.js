@@ -508,7 +508,8 @@ $('calib-form').addEventListener('submit', async (ev) => {
   } catch (e) { $('calib-msg').textContent = e.body && e.body.errors ? Object.entries(e.body.errors).map((x) => x.join(': ')).join('; ') : e.message; }
 });
 $('tare').addEventListener('click', async () => {
-  try { const r = await api('POST', '/api/calibration/tare', {}); $('tare-msg').textContent = 'bias removed: ' + r.bias_N.join(', ') + ' N (' + r.device + ')'; }
+  try { const r = await api('POST', '/api/calibration/tare', {}); const f = (v) => v.map((x) => x.toFixed(3)).join(', ');
+    $('tare-msg').textContent = 'bias removed: ' + f(r.bias_N) + ' N, left: ' + f(r.residual_N) + ' N (noise ' + f(r.sigma_N) + ' N, ' + r.samples + ' samples, ' + r.device + ')'; }
   catch (e) { $('tare-msg').textContent = e.message; }
 });
 $('stiff-form').addEventListener('submit', async (ev) => {
