@@ -29,7 +29,7 @@ struct SafetyLimits {
   double force_max_N = 30.0;              // safety.force_max_N ...
   double force_max_ms = 20.0;             // ... held for this long: abort with a retract
   double contact_loss_ms = 200.0;         // no contact this long while executing: hold
-  double correction_max_mm = 15.0;        // |path correction| above this: clamped, flagged (the paper's misregistration needs ~10 mm)
+  double correction_max_mm = 20.0;        // |path correction| above this: clamped, flagged (the paper job needs 15.8 mm)
   double correction_rate_mm_per_s = 20.0; // correction changing faster: clamped, flagged
   double robot_timeout_ms = 100.0;        // no robot feedback this long: hold
   double force_timeout_ms = 50.0;         // no force sample this long: hold

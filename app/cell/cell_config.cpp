@@ -208,6 +208,7 @@ CellConfig parse_cell_config(const std::string& text, const std::string& path) {
   s.force_timeout_ms = r.number("safety.force_timeout_ms", s.force_timeout_ms, 0, 6e4, true);
 
   c.controller.rate_hz = r.number("controller.rate_hz", c.controller.rate_hz, 0, 20000, true);
+  c.controller.spin_us = r.number("controller.spin_us", c.controller.spin_us, 0, 900);
 
   r.refuse_unknown(c.lines);
   return c;

@@ -49,7 +49,7 @@ struct SafetyCell {
   double force_max_N = 30;
   double force_max_ms = 20;
   double contact_loss_ms = 200;
-  double correction_max_mm = 15;  // must cover the misregistration the prior allows (paper: ~10 mm at the far corner)
+  double correction_max_mm = 20;  // must cover the misregistration the prior allows (the paper job needs 15.8 mm at the far corner)
   double correction_rate_mm_per_s = 20;
   double lost_max_per_s = 50;            // force-sensor sequence gaps above this rate: a fault
   double late_reply_max_per_s = 10;      // late EGM replies above this rate: a fault (hold)
@@ -58,6 +58,10 @@ struct SafetyCell {
 
 struct ControllerCell {
   double rate_hz = 1000;
+  // Sleep until this long before each deadline, then busy-wait for it: hides wake-up latency up
+  // to spin_us (a virtual machine's halted vCPU, a kernel without full preemption) at the cost of
+  // spin_us of CPU per cycle. 0 (default): sleep to the deadline (PREEMPT_RT cell PCs need no more).
+  double spin_us = 0;
 };
 
 struct CellConfig {

@@ -25,6 +25,7 @@ struct CellDevices {
   DeviceStepper* stepper = nullptr;      // in-process twins: advanced by the loop (else null)
   std::string cell_name = "cell";        // for summary.json
   bool simulated = false;                // truth.* of the job may be used (errors, figures)
+  double loop_spin_us = 0;               // controller.spin_us of CELL.yaml (RealtimeOptions::spin_us)
   // Simulated peers and their worlds. Declared last, so destroyed first: the peers stop before
   // the drivers that talk to them close.
   std::vector<std::shared_ptr<void>> keep_alive;

@@ -135,6 +135,7 @@ CellDevices open_devices(const CellConfig& cell, const SimTwins& twins) {
   d.force_sensor = open_force_sensor(cell, twins);
   d.robot = open_robot(cell, twins);
   d.safety = safety_limits(cell);
+  d.loop_spin_us = cell.controller.spin_us;
   d.cell_name = cell.path.empty() ? std::string("cell") : std::filesystem::path(cell.path).stem().string();
   return d;
 }

@@ -158,6 +158,7 @@ void JobRunner::Impl::build_runtime() {
   ro.clock = RuntimeClock::Realtime;
   ro.realtime.fifo_priority = options.fifo_priority;
   ro.realtime.stop_when_finished = true;
+  ro.realtime.spin_us = devices.loop_spin_us;
   ro.stepper = devices.stepper;
   runtime = std::make_unique<JobRuntime>(spec, *devices.robot, *devices.force_sensor, recording.get(), ro);
   runtime->set_supervisor(supervisor.get());

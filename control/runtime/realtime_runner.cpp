@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -21,9 +22,13 @@ void RealtimeRunner::start() {
   if (running_.exchange(true)) return;
   stop_requested_.store(false);
   // Memory locking applies to the whole process: done here, before the loop's first cycle.
+  // MCL_ONFAULT: pages are locked once touched, not all populated at once. Without it every
+  // mapping of the process becomes resident: the operator app's 48 server threads' 8 MB stacks
+  // alone made 400 MB. The loop's own pages are touched before its first cycle (prefault_stack)
+  // and it does not allocate afterwards, so it still never page-faults in steady state.
   std::string note;
   if (options_.lock_memory) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) == 0) {
       locked_.store(true);
     } else {
       note += std::string("mlockall refused: ") + std::strerror(errno) + "; ";
@@ -48,7 +53,18 @@ bool RealtimeRunner::wait_finished(double timeout_s) {
   return !running_.load(std::memory_order_acquire);
 }
 
+namespace {
+// Touches this much of the thread's stack so that its pages are resident (and, with mlockall,
+// locked) before the first cycle: a stack page first touched inside a cycle is a page fault.
+void prefault_stack() {
+  constexpr size_t kBytes = 256 * 1024;
+  volatile unsigned char buffer[kBytes];
+  for (size_t i = 0; i < kBytes; i += 4096) buffer[i] = 0;
+}
+}  // namespace
+
 void RealtimeRunner::loop() {
+  prefault_stack();
   std::string note;
   if (options_.fifo_priority > 0) {
     sched_param sp{};
@@ -61,11 +77,13 @@ void RealtimeRunner::loop() {
   note_ready_.store(true, std::memory_order_release);
 
   const int64_t period = static_cast<int64_t>(1e9 / options_.rate_hz);
+  const int64_t spin_ns = static_cast<int64_t>(std::clamp(options_.spin_us, 0.0, 0.9e-3 * static_cast<double>(period)) * 1e3);
   const int64_t start = monotonic_ns();
   int64_t deadline = start;
   while (!stop_requested_.load(std::memory_order_acquire)) {
-    sleep_until_ns(deadline);
-    const int64_t woke = monotonic_ns();
+    sleep_until_ns(deadline - spin_ns);
+    int64_t woke = monotonic_ns();
+    while (woke < deadline) woke = monotonic_ns();  // spin_ns > 0: the rest of the way awake
     jitter_us_.add(static_cast<double>(woke - deadline) * 1e-3);
     cycle_.step(woke, deadline);
     if (stepper_) stepper_->step(woke, cycle_);

@@ -25,6 +25,7 @@ struct RealtimeOptions {
   bool lock_memory = true;        // try mlockall(MCL_CURRENT | MCL_FUTURE)
   bool stop_when_finished = true; // the thread ends when the path is done
   double max_duration_s = 0;      // > 0: the thread ends after this long whatever happens
+  double spin_us = 0;             // sleep to deadline - spin_us, then busy-wait (0: sleep to it)
 };
 
 struct LoopStats {

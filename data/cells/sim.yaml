@@ -29,7 +29,7 @@ safety:
   force_max_N: 30
   force_max_ms: 20
   contact_loss_ms: 200
-  correction_max_mm: 15     # the paper job's misregistration needs up to ~10 mm
+  correction_max_mm: 20     # the paper job needs 15.8 mm at the far corner (measured, 2-lap sram run)
   correction_rate_mm_per_s: 20
   lost_max_per_s: 50
 controller:

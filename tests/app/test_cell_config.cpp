@@ -57,6 +57,8 @@ TEST(CellConfig, TheSimCellLoads) {
   EXPECT_EQ(c.safety.force_max_N, 30);
   EXPECT_NE(c.camera.file.find("data/cameras/overhead.yaml"), std::string::npos) << c.camera.file;
   EXPECT_GT(c.lines.at("force_sensor.sensor_to_tool.rpy_deg"), 0);
+  EXPECT_EQ(c.safety.correction_max_mm, 20);  // the paper job needs 15.8 mm at the far corner
+  EXPECT_EQ(c.controller.spin_us, 0);
 }
 
 TEST(CellConfig, WrongKeysAndValuesNameFileLineAndKey) {
@@ -75,6 +77,8 @@ TEST(CellConfig, WrongKeysAndValuesNameFileLineAndKey) {
   EXPECT_NE(error_of("camera:\n  driver: aravis\n").find("camera.device"), std::string::npos);
   EXPECT_NE(error_of("robot:\n  start_pose: [0, 0, 0, 2, 0, 0, 0]\n").find("norm 1"), std::string::npos);
   EXPECT_NE(error_of("safety:\n  force_max_N: -1\n").find("safety.force_max_N"), std::string::npos);
+  EXPECT_NE(error_of("controller:\n  spin_us: -5\n").find("cell.yaml:2: key 'controller.spin_us'"), std::string::npos);
+  EXPECT_NE(error_of("controller:\n  spin_us: 2000\n").find("controller.spin_us"), std::string::npos);  // beyond the period
   EXPECT_NE(error_of("robot: [1, 2]\n").find("section 'robot' must be a map"), std::string::npos);
   EXPECT_NE(error_of("robot:\n  driver: [egm\n").find("not valid YAML"), std::string::npos);
   EXPECT_EQ(error_of(""), "cell.yaml: a cell file is a map with sections robot, force_sensor, camera, safety, controller");
