@@ -182,6 +182,10 @@ if(web_test_srcs)
   add_test(NAME web_browser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/web/browser_test.py
            --sram $<TARGET_FILE:sram> --source ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(web_browser PROPERTIES TIMEOUT 300)
+  # The same in a browser with `sram serve data/cells/sim.yaml --sim`: the job over EGM + Net F/T.
+  add_test(NAME web_browser_protocols COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/web/browser_test.py
+           --sram $<TARGET_FILE:sram> --source ${CMAKE_CURRENT_SOURCE_DIR} --cell ${CMAKE_CURRENT_SOURCE_DIR}/data/cells/sim.yaml)
+  set_tests_properties(web_browser_protocols PROPERTIES TIMEOUT 300)
 endif()
 
 file(GLOB bench_srcs CONFIGURE_DEPENDS tests/bench/*.cpp)

@@ -6,10 +6,11 @@ would: log in, load the sample job, locate the part and accept the camera seed (
 see Execute, then Complete, then the new row in History. Bounded in time; stops the server itself.
 
   browser_test.py --sram build/sram --source . [--screenshot docs/run-view.png]
-                  [--browsers N] [--scenario JOB.yaml]
+                  [--browsers N] [--scenario JOB.yaml] [--cell CELL.yaml]
 
 The job runs on the cell runtime (JobRunner, in-process twins) in real time: the paper job takes
-about 35 s.
+about 35 s. With --cell CELL.yaml the server runs `sram serve CELL.yaml --sim`: the same job over
+the real protocols, against the simulated EGM controller and Net F/T on 127.0.0.1.
 
 --browsers N opens N-1 more pages on the Run view while the job runs (load measurements).
 Prints the telemetry latency (sensor sample -> browser) p50/p95, the camera's frame rate as the
@@ -53,6 +54,7 @@ def main():
     ap.add_argument("--browsers", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=240.0)
     ap.add_argument("--scenario", default="")
+    ap.add_argument("--cell", default="", help="CELL.yaml: serve it with --sim (the protocol peers)")
     ap.add_argument("--no-record", action="store_true")
     args = ap.parse_args()
     deadline = time.time() + args.timeout
@@ -63,7 +65,7 @@ def main():
         users = os.path.join(tmp, "users.yaml")
         subprocess.run([args.sram, "serve", "--add-user", "olga", "--role", "operator", "--users", users],
                        input=b"operator-password\n", check=True, timeout=60)
-        cmd = [args.sram, "serve", "--bind", "127.0.0.1:0", "--users", users, "--work", os.path.join(tmp, "work"),
+        cmd = [args.sram, "serve"] + ([args.cell, "--sim"] if args.cell else []) + ["--bind", "127.0.0.1:0", "--users", users, "--work", os.path.join(tmp, "work"),
                "--assets", os.path.join(args.source, "app", "web")]
         if args.scenario:
             cmd += ["--scenario", args.scenario]
