@@ -16,6 +16,7 @@
 #include "control/innovation_consistency.hpp"
 #include "control/runtime/job_runtime.hpp"
 #include "registration/error.hpp"
+#include "vision/devices/camera_stream.hpp"
 #include "vision/locate.hpp"
 
 namespace sram::app {
@@ -50,6 +51,18 @@ struct JobRunner::Impl {
   // The run.
   CellDevices devices;
   bool devices_open = false;
+  // The camera's grab thread (options.camera_stream_hz > 0); shared so that newest_frame() can
+  // read it without the runner's lock while load_job replaces it. Reset before `devices`.
+  std::shared_ptr<CameraStream> camera_stream;
+  mutable std::mutex stream_mu;   // guards the camera_stream pointer only
+  void set_stream(std::shared_ptr<CameraStream> s) {
+    std::lock_guard<std::mutex> l(stream_mu);
+    camera_stream = std::move(s);
+  }
+  std::shared_ptr<CameraStream> stream() const {
+    std::lock_guard<std::mutex> l(stream_mu);
+    return camera_stream;
+  }
   std::unique_ptr<JobRecording> recording;
   std::unique_ptr<SafetySupervisor> supervisor;
   std::unique_ptr<InnovationConsistency> consistency;
@@ -140,6 +153,8 @@ void JobRunner::Impl::connect_devices(std::unique_lock<std::mutex>& lock) {
   if (!error.empty()) throw InputError(error);
   devices = std::move(d);
   devices_open = true;
+  if (options.camera_stream_hz > 0 && devices.camera)
+    set_stream(std::make_shared<CameraStream>(*devices.camera, options.camera_stream_hz));
 }
 
 void JobRunner::Impl::build_runtime() {
@@ -376,6 +391,7 @@ JobRunner::~JobRunner() {
   }
   impl_->thread.join();
   if (impl_->runtime) impl_->runtime->stop();
+  impl_->set_stream(nullptr);  // joins the grab thread (a reader's copy keeps it until it is done)
 }
 
 void JobRunner::load_job(const std::string& job_yaml, const std::vector<std::string>& overrides) {
@@ -390,6 +406,13 @@ void JobRunner::load_job(const std::string& job_yaml, const std::vector<std::str
   auto setup = std::make_unique<SimulationSetup>(prepare_simulation(job, part));
   impl_->runtime.reset();
   impl_->recording.reset();
+  // The stream first (it grabs from the camera being closed). A reader still holding it keeps the
+  // thread alive: wait until it lets go, so the camera outlives its last grab.
+  {
+    std::weak_ptr<CameraStream> w = impl_->stream();
+    impl_->set_stream(nullptr);
+    while (!w.expired()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   impl_->devices = CellDevices{};
   impl_->devices_open = false;
   impl_->setup = std::move(setup);
@@ -427,11 +450,19 @@ LocateReport JobRunner::locate() {
   try {
     int64_t stamp = 0;
     std::string error;
+    const std::shared_ptr<CameraStream> stream = impl_->stream();
+    bool grabbed = false;
     if (!camera) {
       rep.error = "camera: the cell has no camera";
-    } else if (!camera->grab(image, stamp, error, 2000)) {
-      rep.error = error;
+    } else if (stream) {  // the stream owns the camera: a frame grabbed after this call
+      const uint64_t seq = stream->stats().frames;
+      grabbed = stream->wait_newer(seq, image, 3.0, &error);
+      if (!grabbed) rep.error = error;
     } else {
+      grabbed = camera->grab(image, stamp, error, 2000);
+      if (!grabbed) rep.error = error;
+    }
+    if (grabbed) {
       const LocateResult r = locate_part(image, part, cam);
       rep.pose_table = r.pose;
       rep.P_table = r.P;
@@ -533,6 +564,19 @@ TareReport JobRunner::tare(double average_s, double settle_s) {
   lock.lock();
   impl_->busy = false;
   return rep;
+}
+
+void JobRunner::open_devices() {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  if (!impl_->setup) throw InputError("open devices: no job loaded");
+  if (impl_->running || impl_->busy) return;  // a running job has them open
+  impl_->connect_devices(lock);
+}
+
+bool JobRunner::newest_frame(uint64_t after_seq, cv::Mat& image, uint64_t& seq) const {
+  const std::shared_ptr<CameraStream> stream = impl_->stream();
+  int64_t stamp = 0;
+  return stream && stream->newest(after_seq, image, stamp, seq);
 }
 
 bool JobRunner::accept_seed(std::string* reason) {

@@ -64,6 +64,10 @@ struct JobRunnerOptions {
   /// return quickly (the job's acting states wait for it).
   std::function<void(const JobStatus&)> on_progress;
   double progress_period_s = 0.1;
+  /// > 0: once the cell's devices are open, a thread grabs its camera at this rate (newest frame
+  /// wins, vision/devices/camera_stream.hpp); locate() then fits the newest frame and
+  /// newest_frame() gives it to a screen. 0 (`sram run`): locate() grabs one frame itself.
+  double camera_stream_hz = 0;
 };
 
 /// The camera's seed, shown to the operator before a job starts. Units of the contract (mm, deg).
@@ -156,6 +160,13 @@ class JobRunner {
   /// reads the tool's weight and drifts; the spindle's noise shows in sigma_N). Blocks the caller
   /// for ~2 average_s + settle_s, never the loop.
   TareReport tare(double average_s = 0.2, double settle_s = 0.05);
+
+  /// Opens the cell's devices for the loaded job now (they open at the first locate or Reset
+  /// otherwise), so that the camera stream starts. Throws InputError naming the device.
+  void open_devices();
+  /// The camera stream's newest frame above after_seq (options.camera_stream_hz > 0 and devices
+  /// open); false otherwise. Never blocks on the job.
+  bool newest_frame(uint64_t after_seq, cv::Mat& image, uint64_t& seq) const;
 
   /// A PackML command with the sender's id (0: none). Never blocks on the loop.
   CommandAnswer command(PackmlCommand c, uint64_t id);

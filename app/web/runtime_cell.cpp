@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "app/io/dataset_reader.hpp"
@@ -61,6 +62,7 @@ RuntimeCell::RuntimeCell(RuntimeCellConfig config)
   app::JobRunnerOptions o;
   o.out_dir = config_.runs_dir + "/job0";  // no job yet: commands only (nothing is written)
   o.fifo_priority = config_.fifo_priority;
+  o.camera_stream_hz = config_.scene_camera ? 0.0 : config_.camera_fps;
   runner_ = std::make_shared<app::JobRunner>([this](const app::Scenario& job) { return open_devices(job); }, o);
   watcher_ = std::thread([this] { watch_loop(); });
 }
@@ -157,6 +159,7 @@ json RuntimeCell::load_job(const JobSpec& spec) {
   o.out_dir = dir;
   o.figures = config_.record;
   o.fifo_priority = config_.fifo_priority;
+  o.camera_stream_hz = config_.scene_camera ? 0.0 : config_.camera_fps;
   auto r = std::make_shared<app::JobRunner>([this](const app::Scenario& job) { return open_devices(job); }, o);
   try {
     r->load_job(config_.base_job, recipe_overrides(recipe, spec.dxf_path));
@@ -200,7 +203,17 @@ json RuntimeCell::load_job(const JobSpec& spec) {
         {"cause", "new job loaded"}});
   emit({{"type", "job"}, {"job", job_json_}});
   lock.unlock();
-  old.reset();  // not running (checked above): its thread ends
+  old.reset();  // not running (checked above): its thread ends, its devices close
+  if (!config_.scene_camera) {
+    // A real cell: open its devices now so that the Camera view streams the cell's camera. A
+    // device that does not open is said here; the job stays loaded (locate / Reset say it again).
+    try {
+      r->open_devices();
+    } catch (const std::exception& e) {
+      j["devices_error"] = e.what();
+      emit({{"type", "warning"}, {"message", std::string("devices: ") + e.what()}, {"time_ns", wall_ns()}});
+    }
+  }
   return j;
 }
 
@@ -423,7 +436,30 @@ bool RuntimeCell::telemetry(Telemetry& out) {
   return true;
 }
 
-bool RuntimeCell::frame(uint64_t after_seq, Frame& out) const { return camera_.frame(after_seq, out); }
+bool RuntimeCell::frame(uint64_t after_seq, Frame& out) const {
+  if (config_.scene_camera) return camera_.frame(after_seq, out);
+  // A real cell: the runner's camera stream, reduced and encoded once per new frame (the first
+  // client to ask does it; the others get the cached JPEG).
+  std::lock_guard<std::mutex> lock(device_frame_mu_);
+  cv::Mat image;
+  uint64_t seq = 0;
+  if (runner()->newest_frame(device_seq_, image, seq) && !image.empty()) {
+    device_seq_ = seq;
+    cv::Mat small;
+    const double scale = std::min(1.0, static_cast<double>(config_.frame_width) / image.cols);
+    cv::resize(image, small, cv::Size(), scale, scale, cv::INTER_AREA);
+    std::vector<uchar> buf;
+    cv::imencode(".jpg", small, buf, {cv::IMWRITE_JPEG_QUALITY, 80});
+    device_frame_.seq += 1;
+    device_frame_.wall_ns = wall_ns();
+    device_frame_.width = small.cols;
+    device_frame_.height = small.rows;
+    device_frame_.jpeg = std::make_shared<const std::string>(buf.begin(), buf.end());
+  }
+  if (device_frame_.seq <= after_seq || !device_frame_.jpeg) return false;
+  out = device_frame_;
+  return true;
+}
 
 json RuntimeCell::alarms() const {
   std::lock_guard<std::mutex> lock(m_);

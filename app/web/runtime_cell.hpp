@@ -99,6 +99,10 @@ class RuntimeCell final : public CellService {
   double last_t_s_ = -1;
 
   SceneCamera camera_;
+  // A real cell's camera (scene_camera false): the newest stream frame, reduced and encoded.
+  mutable std::mutex device_frame_mu_;
+  mutable uint64_t device_seq_ = 0;  // the runner's stream sequence number last encoded
+  mutable Frame device_frame_;        // its own sequence numbers, increasing across jobs
   std::atomic<bool> quit_{false};
   std::thread watcher_;
 };

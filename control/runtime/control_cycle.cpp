@@ -147,6 +147,7 @@ void ControlCycle::apply_requested_mode() {
     const Vec2 tool = to_part(feedback_.position_mm.head<2>());
     adm_.a_mm = (tool - command_point_).dot(command_normal_);
     adm_.a_dot_mm_per_s = 0.0;
+    reacquire_left_s_ = config_.reacquire_timeout_s;
   }
   if (want == CycleMode::Retract) retracted_mm_ = 0.0;
   mode_.store(want, std::memory_order_release);
@@ -203,7 +204,9 @@ void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
     SupervisorInput in;
     in.t_s = sample.t_s;
     in.executing = mode == CycleMode::FollowPath;
-    in.contact_expected = in.executing && !sample.lead_in;
+    if (in.executing && reacquire_left_s_ > 0.0)
+      reacquire_left_s_ = force_lp_N_ > config_.contact_threshold_N ? 0.0 : reacquire_left_s_ - dt_s_;
+    in.contact_expected = in.executing && !sample.lead_in && reacquire_left_s_ <= 0.0;
     in.normal_force_N = force_lp_N_;
     in.in_contact = force_lp_N_ > config_.contact_threshold_N;
     in.correction_mm = correction_request;

@@ -63,6 +63,11 @@ struct ControlCycleConfig {
   double contact_threshold_N = 1.0;    // low-passed normal force above this = in contact
   double contact_filter_hz = 10.0;     // first-order low-pass for the supervisor's contact flag
   double retract_distance_mm = 5.0, retract_speed_mm_per_s = 20.0;
+  // After a resume (unhold) the tool may be off the edge (a hold does not keep the force up): the
+  // admittance re-approaches it as on the lead-in, so contact is not expected until the force is
+  // back, for at most this long. Without it every unhold of a tool off the edge was a contact_lost
+  // hold 200 ms later, unhold after unhold.
+  double reacquire_timeout_s = 2.0;
 };
 
 /// Where the cycle's outputs go. Any pointer may be null (nothing is sent there).
@@ -171,6 +176,7 @@ class ControlCycle {
   bool estimate_consistent_ = true;
   Vec4 sigma_estimate_ = Vec4::Zero();  // honest 1-sigma of the newest estimate (telemetry)
   double loss_rate_per_s_ = 0;
+  double reacquire_left_s_ = 0;    // > 0: resumed, contact not yet back (see reacquire_timeout_s)
 };
 
 }  // namespace sram

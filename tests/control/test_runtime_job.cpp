@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "control/runtime/job_runtime.hpp"
+#include "control/safety_supervisor.hpp"
 #include "control/sim/sim_devices.hpp"
 
 namespace sram {
@@ -214,6 +215,56 @@ TEST(ControlCycle, ModesHoldAndRetractMoveAsCommanded) {
   EXPECT_NEAR(moved.norm(), j.spec.cycle.retract_distance_mm, 1e-9);
   EXPECT_NEAR(moved.dot(-u), j.spec.cycle.retract_distance_mm, 1e-6);  // away from the edge
   EXPECT_EQ(cycle.mode(), CycleMode::Retract);
+}
+
+
+// Resuming with the tool off the edge (here 5 mm away after a retract): the admittance
+// re-approaches at (f_d - f) / b_a = 10 mm/s, about 0.5 s for the gap, longer than the
+// supervisor's 200 ms contact-loss time. Contact is not expected until it is back (at most
+// reacquire_timeout_s): no contact_lost hold; with a 0.1 s timeout the hold comes.
+size_t cycles_to_contact_lost_after_resume(double reacquire_timeout_s, bool* regained) {
+  TestJob j = make_job(2);
+  j.spec.cycle.reacquire_timeout_s = reacquire_timeout_s;
+  SimCell cell(j.truth, j.cell);
+  SafetySupervisor supervisor{SafetyLimits{}};
+  ControlCycle cycle(j.spec.path, j.spec.cycle, cell.robot(), cell.force_sensor(), {nullptr, nullptr, nullptr, nullptr});
+  cycle.set_supervisor(&supervisor);
+  int64_t t = 0;
+  // The measured force carries the spindle's 5 N sine: compare means over 100 cycles (6 periods).
+  auto mean_force = [&](int n) {
+    double sum = 0;
+    for (int i = 0; i < n; ++i, t += 1000000) {
+      cycle.step(t);
+      cell.step(t, cycle);
+      sum += cycle.last_row().normal_force_N;
+    }
+    return sum / n;
+  };
+  mean_force(1400);  // past the lead-in
+  EXPECT_NEAR(mean_force(100), j.spec.cycle.force_desired_N, 1.0);  // in contact at f_d
+  const Eigen::Vector3d at_edge = cell.robot().actual_mm();
+  cycle.set_mode(CycleMode::Retract);
+  mean_force(1000);  // (the twin's noise stands still with the path time: no force check here)
+  EXPECT_NEAR((cell.robot().actual_mm() - at_edge).norm(), j.spec.cycle.retract_distance_mm, 0.1);  // off the edge
+  supervisor.reset();
+  cycle.set_mode(CycleMode::FollowPath);
+  *regained = false;
+  for (size_t k = 0; k < 20; ++k) {
+    const double f = mean_force(100);
+    if (f > 2.0) *regained = true;
+    if (cycle.last_verdict().fault == FaultCode::ContactLost || cycle.mode() == CycleMode::Hold) return 100 * (k + 1);
+  }
+  return 2000;
+}
+
+TEST(ControlCycle, AResumedToolOffTheEdgeReapproachesWithoutAContactLostHold) {
+  bool regained = false;
+  EXPECT_EQ(cycles_to_contact_lost_after_resume(2.0, &regained), 2000u);
+  EXPECT_TRUE(regained);
+  // 0.1 s of grace, then 0.2 s without contact: the hold in cycles 201-300 after the resume
+  // (without the grace it would come in 101-200).
+  EXPECT_EQ(cycles_to_contact_lost_after_resume(0.1, &regained), 300u);
+  EXPECT_FALSE(regained);
 }
 
 }  // namespace
