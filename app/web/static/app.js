@@ -367,7 +367,8 @@ function push(id, t, values) {
   d[0].push(t); values.forEach((v, i) => d[i + 1].push(v));
   while (d[0].length && d[0][0] < t - WINDOW_S) d.forEach((a) => a.shift());
 }
-let redrawPending = false;
+let redrawPending = false, lastRedraw = 0;
+const REDRAW_MS = 100;
 function onTelemetry(t) {
   const lat = Date.now() - t.sample_wall_ms;
   S.lat.push(lat); if (S.lat.length > 5000) S.lat.shift();
@@ -382,14 +383,19 @@ function onTelemetry(t) {
   if (!last || Math.hypot(last[0] - t.command[0], last[1] - t.command[1]) > 0.3) S.corrected.push(t.command);
   $('progress-bar').style.width = (100 * t.progress).toFixed(1) + '%';
   $('progress-text').textContent = (100 * t.progress).toFixed(1) + ' % of the path, ' + t.time_left_s.toFixed(1) + ' s left, t = ' + t.t_s.toFixed(1) + ' s';
+  // Redraw at most every 100 ms (10 Hz is smooth enough for a 30 s window): drawing seven plots
+  // and the top view on every animation frame kept the page's main thread so busy on a loaded
+  // machine that telemetry waited behind it (the latency is measured when this handler runs).
   if (!redrawPending) {
     redrawPending = true;
-    requestAnimationFrame(() => {
+    const wait = Math.max(0, REDRAW_MS - (performance.now() - lastRedraw));
+    setTimeout(() => requestAnimationFrame(() => {
       redrawPending = false;
+      lastRedraw = performance.now();
       if ($('view-run').classList.contains('hidden')) return;
       for (const p of Object.values(P)) p.plot.setData(p.data);
       drawTop();
-    });
+    }), wait);
   }
 }
 window.sramLatency = () => {  // p50 / p95 of sample -> browser latency (ms)
