@@ -193,22 +193,59 @@ bool boxes_overlap(const std::pair<Vec2, Vec2>& a, const std::pair<Vec2, Vec2>& 
   return !((a.first.array() > b.second.array() + eps).any() || (b.first.array() > a.second.array() + eps).any());
 }
 
-// First pair of pieces (one of each loop) that touch or cross, or (-1, -1).
+bool pieces_touch(const Primitive& p, const Primitive& q, double eps) {
+  for (const Vec2& x : candidate_crossings(p, q))
+    if (on(p, x, eps) && on(q, x, eps)) return true;
+  return false;
+}
+
+}  // namespace
+
 std::pair<int, int> find_crossing(const Loop& A, const Loop& B) {
   const double eps = 1e-7;
-  if (!boxes_overlap(bounding_box(A), bounding_box(B), eps)) return {-1, -1};
+  if (A.empty() || B.empty() || !boxes_overlap(bounding_box(A), bounding_box(B), eps)) return {-1, -1};
+  const auto box_a = piece_boxes(A), box_b = piece_boxes(B);
+  for (const auto* boxes : {&box_a, &box_b})
+    for (const auto& b : *boxes)
+      if (!b.first.allFinite() || !b.second.allFinite()) return find_crossing_exhaustive(A, B);
+  // The sweep of find_self_intersection over the pieces of both loops (entry k < |A|: A's piece
+  // k, else B's piece k - |A|): only pairs of one piece of each whose x ranges overlap are
+  // checked; of those that touch, the first in (i, j) order is returned, as by all pairs.
+  const int na = static_cast<int>(A.size()), n = na + static_cast<int>(B.size());
+  const auto box = [&](int k) -> const std::pair<Vec2, Vec2>& { return k < na ? box_a[k] : box_b[k - na]; };
+  std::vector<int> order(n);
+  for (int k = 0; k < n; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return box(a).first.x() != box(b).first.x() ? box(a).first.x() < box(b).first.x() : a < b;
+  });
+  std::pair<int, int> best{-1, -1};
+  for (int a = 0; a < n; ++a) {
+    const int p = order[a];
+    const double right = box(p).second.x() + eps;
+    for (int b = a + 1; b < n && box(order[b]).first.x() <= right; ++b) {
+      const int q = order[b];
+      if ((p < na) == (q < na)) continue;  // both of the same loop
+      const std::pair<int, int> ij = p < na ? std::make_pair(p, q - na) : std::make_pair(q, p - na);
+      if (best.first >= 0 && ij >= best) continue;
+      if (boxes_overlap(box_a[ij.first], box_b[ij.second], eps) && pieces_touch(A[ij.first], B[ij.second], eps))
+        best = ij;
+    }
+  }
+  return best;
+}
+
+std::pair<int, int> find_crossing_exhaustive(const Loop& A, const Loop& B) {
+  const double eps = 1e-7;
+  if (A.empty() || B.empty() || !boxes_overlap(bounding_box(A), bounding_box(B), eps)) return {-1, -1};
   for (size_t i = 0; i < A.size(); ++i) {
     const auto bi = bounding_box(Loop{A[i]});
     for (size_t j = 0; j < B.size(); ++j) {
       if (!boxes_overlap(bi, bounding_box(Loop{B[j]}), eps)) continue;
-      for (const Vec2& x : candidate_crossings(A[i], B[j]))
-        if (on(A[i], x, eps) && on(B[j], x, eps)) return {static_cast<int>(i), static_cast<int>(j)};
+      if (pieces_touch(A[i], B[j], eps)) return {static_cast<int>(i), static_cast<int>(j)};
     }
   }
   return {-1, -1};
 }
-
-}  // namespace
 
 PartsFound find_parts(const std::vector<Primitive>& input, double tol) {
   if (!(tol > 0.0)) throw InputError("endpoint tolerance must be > 0 mm, got " + fmt(tol));

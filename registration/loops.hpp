@@ -47,6 +47,12 @@ std::pair<int, int> find_self_intersection(const Loop& loop, double tolerance_mm
 /// The same answer from every pair, O(n^2): the reference for tests.
 std::pair<int, int> find_self_intersection_exhaustive(const Loop& loop, double tolerance_mm);
 
+/// First pair (i, j) of a piece A[i] and a piece B[j] of two loops that touch or cross, or
+/// (-1, -1). The same sweep over the pieces' bounding boxes: O((n + m) log(n + m)) for outlines.
+std::pair<int, int> find_crossing(const Loop& A, const Loop& B);
+/// The same answer from every pair, O(n m): the reference for tests.
+std::pair<int, int> find_crossing_exhaustive(const Loop& A, const Loop& B);
+
 /// "segment (DXF line 12)" / "arc (DXF line 40)", for messages.
 std::string describe(const Primitive& p);
 

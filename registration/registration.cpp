@@ -75,13 +75,38 @@ void Registration::add(const Observation& obs) {
   observations_.push_back(o);
 }
 
+namespace {
+
+// How far (mm) q may move with the closest point on piece p staying on the same feature: inside
+// a segment's interior or an arc's sweep (0 at a vertex). The projection on a segment moves by at
+// most |dq|; the direction from an arc's centre turns by at most asin(|dq| / rq).
+double feature_margin(const Primitive& p, const ClosestPoint& cp, const Vec2& q) {
+  if (cp.feature.kind == Feature::Kind::Point) return 0.0;
+  const double f = std::min(cp.s, 1.0 - cp.s);
+  if (!(f > 0.0)) return 0.0;
+  if (p.kind == Primitive::Kind::Segment) return f * (p.b - p.a).norm();
+  const double alpha = std::min(f * std::abs(p.sweep_rad), 0.5 * M_PI);
+  return (q - p.centre).norm() * std::sin(alpha);
+}
+
+// Squared radius of the ball around q in which the closest point stays on cp's feature of the
+// anchor p (see Registration::Match), other1 a lower bound of the distance from q to every other
+// piece; -1 when there is none. Moved by r from q, the anchor is at <= d + r and every other
+// piece at >= other1 - r. A margin of 1e-9 (relative and in mm) covers the rounding.
+double safe_radius2(const Primitive& p, const ClosestPoint& cp, const Vec2& q, double other1) {
+  const double r = std::min(0.5 * (other1 - cp.distance), feature_margin(p, cp, q)) * (1.0 - 1e-9) - 1e-9;
+  return r > 0.0 ? r * r : -1.0;
+}
+
+}  // namespace
+
 void Registration::full_match(const Vec2& q, Match* mt) const {
   const Loop& loop = model_->contour();
   const int m = static_cast<int>(loop.size());
   const ClosestPoint cp = model_->closest_point(q);
   const int a = cp.primitive >= 0 ? cp.primitive : 0;
   const int prev = (a + m - 1) % m, next = (a + 1) % m;
-  mt->feature = cp.feature;
+  mt->anchor_feature = cp.feature;
   mt->anchor = a;
   mt->q_full = q;
   // Lower bound of the distance from q to the pieces not adjacent to the anchor: from the
@@ -99,59 +124,77 @@ void Registration::full_match(const Vec2& q, Match* mt) const {
   for (int j : {prev, next})
     if (j != a) other1 = std::min(other1, closest_point(loop[j], q).distance);
   mt->other1 = other1;
+  mt->safe2 = safe_radius2(loop[a], cp, q, other1);
 }
 
-void Registration::match(const StateFrame& x, std::vector<Match>* matches, size_t first) const {
+void Registration::match(const StateFrame& x, std::vector<Feature>* features, size_t first) const {
   const Loop& loop = model_->contour();
-  matches->resize(observations_.size());
-  for (size_t i = first; i < observations_.size(); ++i) {
-    Match& mt = (*matches)[i];
+  const size_t n = observations_.size();
+  hints_.resize(n);
+  features->resize(n);
+  for (size_t i = first; i < n; ++i) {
+    Match& mt = hints_[i];
+    Feature& out = (*features)[i];
     const Vec2 q = query_point(observations_[i], x, config_.tool, config_.contact_model);
     if (mt.anchor >= 0) {
+      const double moved2 = (q - mt.q_full).squaredNorm();
+      if (moved2 < mt.safe2) {  // the anchor's feature, without a search (see Match)
+        out = mt.anchor_feature;
+        continue;
+      }
       // Distances are 1-Lipschitz in q: a piece at >= D from q_full is at >= D - moved from q.
-      const double moved = (q - mt.q_full).norm();
+      const double moved = std::sqrt(moved2);
       const ClosestPoint cp = closest_point(loop[mt.anchor], q);
       if (cp.distance <= mt.other1 - moved) {  // the anchor alone is provably the closest
-        mt.feature = cp.feature;
+        out = cp.feature;
+        // Re-centred at q: the bounds taken at q_full, less the move, hold at q.
+        mt.q_full = q;
+        mt.other1 -= moved;
+        mt.other3 -= moved;
+        mt.anchor_feature = cp.feature;
+        mt.safe2 = safe_radius2(loop[mt.anchor], cp, q, mt.other1);
         continue;
       }
       if (mt.other3 - moved > 0.0) {
         const ClosestPoint cn = model_->closest_point_near(q, mt.anchor);
         if (cn.distance <= mt.other3 - moved) {  // one of the anchor and its neighbours
-          mt.feature = cn.feature;
+          out = cn.feature;
           continue;
         }
       }
     }
     full_match(q, &mt);  // new observation, or nothing near the anchor is provably the closest
+    out = mt.anchor_feature;
   }
 }
 
-NormalEquations Registration::equations(const StateFrame& x, const std::vector<Match>& matches,
+NormalEquations Registration::equations(const StateFrame& x, const std::vector<Feature>& features,
                                         bool exact_hessian) const {
   NormalEquations ne;
   add_prior(x.rho, config_.rho0, P0_inv_, &ne);
-  WeightedResidual r;
   const bool robust = config_.robust.kind != RobustKind::None;
+  if (!robust) {
+    TermSums sums;
+    for (size_t i = 0; i < observations_.size(); ++i)
+      add_term(observations_[i], x, config_.tool, config_.contact_model, features[i], S_inv_, &sums);
+    sums.add_to(&ne);
+    return ne;
+  }
+  WeightedResidual r;
   for (size_t i = 0; i < observations_.size(); ++i) {
-    weighted_residual(observations_[i], x, config_.tool, config_.contact_model, matches[i].feature,
-                      S_inv_, &r);
-    if (robust)
-      add_robust_residual(r, S_inv_, observations_[i].force_N, config_.robust, exact_hessian, &ne);
-    else
-      add_residual(r, S_inv_, observations_[i].force_N, &ne);
+    weighted_residual(observations_[i], x, config_.tool, config_.contact_model, features[i], S_inv_, &r);
+    add_robust_residual(r, S_inv_, observations_[i].force_N, config_.robust, exact_hessian, &ne);
   }
   return ne;
 }
 
-double Registration::cost_at(const StateFrame& x, const std::vector<Match>& matches) const {
+double Registration::cost_at(const StateFrame& x, const std::vector<Feature>& features) const {
   const Vec4 dp = x.rho - config_.rho0;
   double L = 0.5 * dp.dot(P0_inv_ * dp);
+  const bool robust = config_.robust.kind != RobustKind::None;
   for (size_t i = 0; i < observations_.size(); ++i) {
-    const Vec2 e = residual_error(observations_[i], x, config_.tool, config_.contact_model,
-                                  matches[i].feature);
-    L += config_.robust.kind == RobustKind::None ? 0.5 * e.dot(S_inv_ * e)
-                                                 : robust_cost(0.5 * e.dot(S_inv_ * e), config_.robust);
+    const double c = cost_term(observations_[i], x, config_.tool, config_.contact_model, features[i], S_inv_);
+    L += robust ? robust_cost(c, config_.robust) : c;
   }
   return L;
 }
@@ -167,22 +210,30 @@ const Registration::EquationCache& Registration::cached_equations(bool exact_hes
     cache_.with_prior = NormalEquations();
     add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
     cache_.terms = NormalEquations();
+    cache_.sums = TermSums();
     // (evaluate_cost's zero prior: adding it changes no bit of zero sums)
   }
   if (cache_.n == n) return cache_;
   const StateFrame x(rho_);
-  WeightedResidual r;
   const bool robust = config_.robust.kind != RobustKind::None;
+  if (!robust) {
+    // The running sums continue where they stopped; both results are remade from them.
+    for (size_t i = cache_.n; i < n; ++i)
+      add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
+    cache_.with_prior = NormalEquations();
+    add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
+    cache_.sums.add_to(&cache_.with_prior);
+    cache_.terms = NormalEquations();
+    cache_.sums.add_to(&cache_.terms);
+    cache_.n = n;
+    return cache_;
+  }
+  WeightedResidual r;
   for (size_t i = cache_.n; i < n; ++i) {
-    weighted_residual(observations_[i], x, config_.tool, config_.contact_model, matches_[i].feature, S_inv_, &r);
+    weighted_residual(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &r);
     const double f = observations_[i].force_N;
-    if (robust) {
-      add_robust_residual(r, S_inv_, f, config_.robust, exact, &cache_.with_prior);
-      add_robust_residual(r, S_inv_, f, config_.robust, exact, &cache_.terms);
-    } else {
-      add_residual(r, S_inv_, f, &cache_.with_prior);
-      add_residual(r, S_inv_, f, &cache_.terms);
-    }
+    add_robust_residual(r, S_inv_, f, config_.robust, exact, &cache_.with_prior);
+    add_robust_residual(r, S_inv_, f, config_.robust, exact, &cache_.terms);
   }
   cache_.n = n;
   return cache_;
@@ -200,13 +251,13 @@ NormalEquations Registration::observation_terms(bool exact_hessian) const {
 UpdateReport Registration::update() {
   UpdateReport report;
   const StateFrame x(rho_);
-  if (matches_.size() != observations_.size() || rho_ != matched_rho_) {
-    // At the same rho the matches held are what a fresh pass would find again (the search is
-    // deterministic given the query point and its hints), so only new observations are matched.
-    if (rho_ == matched_rho_ && matches_.size() < observations_.size()) {
-      match(x, &matches_, matches_.size());
+  if (features_.size() != observations_.size() || rho_ != matched_rho_) {
+    // At the same rho the features held are what a fresh pass would find again (the search is
+    // exact given the query point), so only new observations are matched.
+    if (rho_ == matched_rho_ && features_.size() < observations_.size()) {
+      match(x, &features_, features_.size());
     } else {
-      match(x, &matches_);
+      match(x, &features_);
       matched_rho_ = rho_;
       cache_.valid = false;
     }
@@ -242,17 +293,15 @@ UpdateReport Registration::update() {
 
   // Backtracking: halve the step until L (with re-matched correspondences) does not increase
   // (beyond the round-off of summing it).
-  trial_.resize(matches_.size());
   for (int h = 0; h <= config_.max_halvings; ++h) {
     const Vec4 rho_new = rho_ + step;
     const StateFrame xn(rho_new);
-    std::copy(matches_.begin(), matches_.end(), trial_.begin());
     match(xn, &trial_);
     const double L = cost_at(xn, trial_);
     if (std::isfinite(L) && L <= ne.cost + roundoff) {
       rho_ = rho_new;
       matched_rho_ = rho_;
-      std::swap(matches_, trial_);
+      std::swap(features_, trial_);
       cache_.valid = false;
       report.cost = L;
       report.step = step;
@@ -292,9 +341,9 @@ Covariance Registration::covariance_parts() const {
     return covariance_eq17(ne.hessian, ne.information, ne.gradient_by_compliance);
   }
   const StateFrame x(rho_);
-  std::vector<Match> matches = matches_;
-  match(x, &matches);
-  const NormalEquations ne = equations(x, matches, true);
+  std::vector<Feature> features;
+  match(x, &features);
+  const NormalEquations ne = equations(x, features, true);
   return covariance_eq17(ne.hessian, ne.information, ne.gradient_by_compliance);
 }
 
@@ -312,19 +361,17 @@ Mat4 Registration::honest_covariance(bool* full_hessian) const {
 
 double Registration::cost() const {
   const StateFrame x(rho_);
-  std::vector<Match> matches = matches_;
-  match(x, &matches);
-  return cost_at(x, matches);
+  std::vector<Feature> features;
+  match(x, &features);
+  return cost_at(x, features);
 }
 
 std::vector<Feature> Registration::correspondences() const {
+  if (matched()) return features_;
   const StateFrame x(rho_);
-  std::vector<Match> matches = matches_;
-  match(x, &matches);
-  std::vector<Feature> out;
-  out.reserve(matches.size());
-  for (const Match& m : matches) out.push_back(m.feature);
-  return out;
+  std::vector<Feature> features;
+  match(x, &features);
+  return features;
 }
 
 }  // namespace sram

@@ -9,6 +9,9 @@
 // every other piece and to the pieces not adjacent to the anchor. Distances being 1-Lipschitz,
 // later queries that moved by less than the margin are answered exactly from the anchor alone
 // (or the anchor and its neighbours); otherwise, and for new observations, a full search again.
+// Within half the anchor's margin, and inside the anchor's segment interior or arc sweep, the
+// feature cannot have changed: the search is one squared distance (most queries between Newton
+// steps). The observation terms are summed by term_kernel.hpp's closed form (exact model).
 #pragma once
 
 #include <memory>
@@ -18,6 +21,7 @@
 #include "registration/cost.hpp"
 #include "registration/observation.hpp"
 #include "registration/robust_loss.hpp"
+#include "registration/term_kernel.hpp"
 
 namespace sram {
 
@@ -86,29 +90,34 @@ class Registration {
   const CadModel& model() const { return *model_; }
 
  private:
+  // Hints of the closest-point search, one per observation (not observable state: the answer is
+  // the exact closest point whatever they hold, except between pieces at exactly equal distance).
   struct Match {
-    Feature feature;
     int anchor = -1;             // primitive of the last full search, -1: never matched
-    Vec2 q_full = Vec2::Zero();  // query point of the last full search
+    Vec2 q_full = Vec2::Zero();  // where the bounds below hold (a full search, or re-centred)
     double other1 = 0.0;         // lower bound of the distance from q_full to pieces != anchor
     double other3 = 0.0;         // ... to pieces not adjacent to the anchor
+    // Within sqrt(safe2) of q_full the answer is the anchor's own feature, anchor_feature: the
+    // anchor stays provably closest (moved <= (other1 - d) / 2) and the query stays inside the
+    // anchor's region of that feature (a segment's interior, an arc's sweep). safe2 < 0: none.
+    double safe2 = -1.0;
+    Feature anchor_feature;
   };
   void full_match(const Vec2& q, Match* mt) const;
-  // Matches observations first.. at rho, using `matches` as hints and overwriting them (those
-  // before `first` are kept as they are).
-  void match(const StateFrame& x, std::vector<Match>* matches, size_t first = 0) const;
+  // Matches observations first.. at rho into (*features)[i], using and updating the hints.
+  void match(const StateFrame& x, std::vector<Feature>* features, size_t first = 0) const;
   // exact_hessian: with the robust loss's rho'' term (covariance); else IRLS (Newton step).
-  NormalEquations equations(const StateFrame& x, const std::vector<Match>& matches, bool exact_hessian = false) const;
-  double cost_at(const StateFrame& x, const std::vector<Match>& matches) const;
+  NormalEquations equations(const StateFrame& x, const std::vector<Feature>& features, bool exact_hessian = false) const;
+  double cost_at(const StateFrame& x, const std::vector<Feature>& features) const;
   // Covariance pieces at rho_: P (Eq. 17) and H^-1 B.
   Covariance covariance_parts() const;
   // True when matches_ hold every observation's correspondence at rho_.
-  bool matched() const { return matches_.size() == observations_.size() && matched_rho_ == rho_; }
+  bool matched() const { return features_.size() == observations_.size() && matched_rho_ == rho_; }
 
   // The sums of equations() at rho_ over the first n observations, kept so that the next call at
   // the same rho (the covariance after an update, the next update after new observations) adds
   // only what is new. The sums run in the same order as a fresh pass (prior, then observation 0,
-  // 1, ...), so the result is the same to the bit. Valid while matches_ and rho_ are unchanged;
+  // 1, ...), so the result is the same to the bit. Valid while features_ and rho_ are unchanged;
   // only used when matched().
   struct EquationCache {
     bool valid = false;
@@ -117,6 +126,7 @@ class Registration {
     size_t n = 0;
     NormalEquations with_prior;   // prior + terms 0..n-1 (what update() and covariance() use)
     NormalEquations terms;        // terms 0..n-1 alone (what the bounded form's covariance uses)
+    TermSums sums;                // without a robust loss: the running sums both are made from
   };
   const EquationCache& cached_equations(bool exact_hessian) const;
 
@@ -126,8 +136,9 @@ class Registration {
   Mat2 S_inv_;
   Vec4 rho_;
   std::vector<Observation> observations_;
-  std::vector<Match> matches_;  // valid at matched_rho_ for the first matches_.size() observations
-  std::vector<Match> trial_;    // line-search scratch, swapped in when a step is accepted
+  mutable std::vector<Match> hints_;  // closest-point search hints, one per observation matched
+  std::vector<Feature> features_;  // valid at matched_rho_ for the first features_.size() observations
+  std::vector<Feature> trial_;     // line-search scratch, swapped in when a step is accepted
   Vec4 matched_rho_ = Vec4::Zero();
   mutable EquationCache cache_;  // a memo of equations(): not observable state
 };

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "registration/registration.hpp"
+#include "registration/term_kernel.hpp"
 #include "tests/registration/synthetic_contact.hpp"
 
 namespace sram {
@@ -67,8 +68,44 @@ void BM_UpdateMoving(benchmark::State& state) {
     benchmark::DoNotOptimize(reg.update());
   }
   state.SetComplexityN(state.range(0));
+  state.counters["per_obs"] = benchmark::Counter(double(reg.size()), benchmark::Counter::kIsIterationInvariantRate |
+                                                                     benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_UpdateMoving)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond)->Complexity(benchmark::oN);
+
+// One pass of the observation terms (cost, gradient, information, full Hessian, d grad / dc) over
+// n observations at fixed features, the work a Newton step does per observation once matched:
+// arg 0 the reference kernel the estimator used before (residual.cpp's weighted_residual summed
+// by cost.cpp's add_residual), arg 1 the closed form of term_kernel.hpp it uses now.
+void BM_ObservationTerms(benchmark::State& state) {
+  Registration reg = make(size_t(state.range(0)));
+  reg.solve();
+  const std::vector<Feature> f = reg.correspondences();
+  const std::vector<Observation>& obs = reg.observations();
+  const RegistrationConfig& c = reg.config();
+  const Mat2 S_inv = c.S.inverse();
+  const StateFrame x(reg.rho() + Vec4(0.01, 0.01, 0.0001, 0.01));
+  const bool fast = state.range(1) == 1;
+  state.SetLabel(fast ? "term_kernel" : "reference");
+  for (auto _ : state) {
+    NormalEquations ne;
+    if (fast) {
+      TermSums sums;
+      for (size_t i = 0; i < obs.size(); ++i) add_term(obs[i], x, c.tool, c.contact_model, f[i], S_inv, &sums);
+      sums.add_to(&ne);
+    } else {
+      WeightedResidual r;
+      for (size_t i = 0; i < obs.size(); ++i) {
+        weighted_residual(obs[i], x, c.tool, c.contact_model, f[i], S_inv, &r);
+        add_residual(r, S_inv, obs[i].force_N, &ne);
+      }
+    }
+    benchmark::DoNotOptimize(ne);
+  }
+  state.counters["per_obs"] = benchmark::Counter(double(obs.size()), benchmark::Counter::kIsIterationInvariantRate |
+                                                                     benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace sram

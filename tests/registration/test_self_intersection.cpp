@@ -93,5 +93,51 @@ TEST(SelfIntersection, SweepEqualsExhaustiveOnRandomPolygons) {
   EXPECT_GE(crossing, 100);
 }
 
+// find_crossing between two loops (the same sweep) against all pairs: every pair of loops of the
+// real drawings (they made parts: none touches), the same with the second loop shifted so that it
+// usually crosses, and random polygon pairs.
+TEST(LoopCrossing, SweepEqualsExhaustive) {
+  std::vector<fs::path> files;
+  for (const fs::path& dir : {fs::path(SRAM_SHARED_DIR) / "data/dxf", fs::path(SRAM_SOURCE_DIR) / "data/parts"})
+    if (fs::is_directory(dir))
+      for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().extension() == ".dxf") files.push_back(e.path());
+  int pairs = 0, crossing = 0;
+  for (const auto& f : files) {
+    const std::vector<Loop> loops = loops_of(f);
+    for (size_t a = 0; a < loops.size() && a < 12; ++a)
+      for (size_t b = a + 1; b < loops.size() && b < 12; ++b) {
+        SCOPED_TRACE(f.string() + ", loops " + std::to_string(a) + " and " + std::to_string(b));
+        ASSERT_EQ(find_crossing(loops[a], loops[b]), find_crossing_exhaustive(loops[a], loops[b]));
+        EXPECT_EQ(find_crossing(loops[a], loops[b]).first, -1);
+        ++pairs;
+        const auto box = bounding_box(loops[a]);
+        const Vec2 shift = box.first + 0.45 * (box.second - box.first) - bounding_box(loops[b]).first;
+        const Loop moved = transformed(loops[b], 0.0, shift);
+        const auto fast = find_crossing(loops[a], moved);
+        ASSERT_EQ(fast, find_crossing_exhaustive(loops[a], moved));
+        crossing += fast.first >= 0;
+      }
+  }
+  EXPECT_GE(pairs, 20);
+  EXPECT_GE(crossing, 10);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-50, 50);
+  int random_crossing = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Loop loop[2];
+    for (Loop& l : loop) {
+      const int n = 3 + (trial * 7) % 30;
+      std::vector<Vec2> v(n);
+      for (auto& p : v) p = Vec2(u(rng), u(rng)) * (0.2 + 0.8 * (trial % 5) / 4.0);
+      for (int i = 0; i < n; ++i) l.push_back(make_segment(v[i], v[(i + 1) % n]));
+    }
+    const auto fast = find_crossing(loop[0], loop[1]);
+    ASSERT_EQ(fast, find_crossing_exhaustive(loop[0], loop[1])) << "trial " << trial;
+    random_crossing += fast.first >= 0;
+  }
+  EXPECT_GE(random_crossing, 100);
+}
+
 }  // namespace
 }  // namespace sram

@@ -1,0 +1,169 @@
+// The closed-form observation terms (term_kernel.hpp) against the reference kernel they replace
+// in the estimator: residual.cpp's weighted_residual summed by cost.cpp's add_residual, for every
+// feature kind, the tool centre outside and inside the outline, a full S^-1 (correlated axes),
+// and the degenerate points that must be left to the reference.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "registration/term_kernel.hpp"
+
+namespace sram {
+namespace {
+
+ToolModel tool() {
+  ToolModel t;
+  t.radius_mm = 5.55625;
+  t.stiffness_N_per_m = 24000.0;
+  return t;
+}
+
+struct Case {
+  std::string name;
+  Feature feature;
+  double r_min, r_max;  // distance of the tool centre from the feature reference point p
+};
+
+std::vector<Case> cases() {
+  std::vector<Case> c;
+  Feature line;
+  line.kind = Feature::Kind::Line;
+  line.p = Vec2(3.0, -2.0);
+  line.t = Vec2(std::cos(0.7), std::sin(0.7));
+  c.push_back({"line", line, 0.5, 12.0});
+  Feature circle;
+  circle.kind = Feature::Kind::Circle;
+  circle.p = Vec2(-4.0, 5.0);
+  circle.radius = 10.0;
+  c.push_back({"circle_convex", circle, 10.5, 25.0});
+  c.push_back({"circle_concave", circle, 1.0, 9.5});
+  Feature vertex;
+  vertex.kind = Feature::Kind::Point;
+  vertex.p = Vec2(1.0, 2.0);
+  c.push_back({"vertex", vertex, 0.5, 12.0});
+  return c;
+}
+
+double rel(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).cwiseAbs().maxCoeff() / std::max(1e-300, b.cwiseAbs().maxCoeff());
+}
+
+TEST(TermKernel, EqualsTheReferenceKernel) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Mat2 S_inv;
+  S_inv << 90.0, 12.0, 12.0, 110.0;
+  int inside = 0, outside = 0;
+  for (const Case& c : cases()) {
+    for (int trial = 0; trial < 200; ++trial) {
+      SCOPED_TRACE(c.name + " " + std::to_string(trial));
+      const Vec4 rho(3 * U(rng), 3 * U(rng), 0.2 * U(rng), 1.0 * U(rng));
+      const StateFrame x(rho);
+      const double phi = M_PI * U(rng);
+      const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
+      Observation o;
+      o.p_t = x.R * (c.feature.p + dist * Vec2(std::cos(phi), std::sin(phi))) + rho.head<2>();
+      const double ang = M_PI * U(rng);
+      o.u_n = Vec2(std::cos(ang), std::sin(ang));
+      o.force_N = 3.0 + U(rng);
+
+      TermSums fast;
+      ASSERT_TRUE(add_exact_term(o, x, tool(), c.feature, S_inv, &fast));
+      WeightedResidual wr;
+      weighted_residual(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &wr);
+      NormalEquations ref, got;
+      add_residual(wr, S_inv, o.force_N, &ref);
+      fast.add_to(&got);
+      const Vec2 y = query_point(o, x, tool(), ContactModel::Exact);
+      ((y - closest_point(c.feature, y)).dot(o.u_n) > 0 ? inside : outside)++;
+      EXPECT_NEAR(got.cost, ref.cost, 1e-12 * (1 + ref.cost));
+      EXPECT_LT(rel(got.gradient, ref.gradient), 1e-10);
+      EXPECT_LT(rel(got.information, ref.information), 1e-10);
+      EXPECT_LT(rel(got.hessian, ref.hessian), 1e-10);
+      EXPECT_LT(rel(got.gradient_by_compliance, ref.gradient_by_compliance), 1e-10);
+      EXPECT_EQ(got.hessian, got.hessian.transpose());
+      // The reference's own terms summed through TermSums::add give the same again.
+      TermSums via;
+      via.add(wr, S_inv, o.force_N);
+      NormalEquations v;
+      via.add_to(&v);
+      EXPECT_LT(rel(v.hessian, ref.hessian), 1e-13);
+      EXPECT_LT(rel(v.gradient_by_compliance, ref.gradient_by_compliance), 1e-13);
+      // The line search's cost term.
+      const Vec2 e = residual_error(o, x, tool(), ContactModel::Exact, c.feature);
+      EXPECT_NEAR(exact_cost_term(o, x, tool(), c.feature, S_inv), 0.5 * e.dot(S_inv * e), 1e-12 * (1 + ref.cost));
+    }
+  }
+  // Both sides of the outline were exercised.
+  EXPECT_GT(inside, 50);
+  EXPECT_GT(outside, 50);
+}
+
+TEST(TermKernel, SumsOverManyObservationsEqualEvaluateCost) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const Mat2 S_inv = Mat2::Identity() * 100.0;
+  const Vec4 rho(0.4, -0.3, 0.01, -0.2);
+  const StateFrame x(rho);
+  std::vector<Observation> obs;
+  std::vector<Feature> features;
+  TermSums sums;
+  for (int i = 0; i < 300; ++i) {
+    const Case& c = cases()[size_t(i) % 4];
+    Observation o;
+    const double phi = M_PI * U(rng);
+    o.p_t = c.feature.p + (c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng))) * Vec2(std::cos(phi), std::sin(phi));
+    o.u_n = Vec2(std::cos(3 * phi), std::sin(3 * phi));
+    o.force_N = 3.0 + U(rng);
+    obs.push_back(o);
+    features.push_back(c.feature);
+    add_term(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &sums);
+  }
+  const Mat4 P0_inv = Mat4::Identity();
+  const NormalEquations ref = evaluate_cost(obs, features, rho, Vec4::Zero(), P0_inv, S_inv, tool(), ContactModel::Exact);
+  NormalEquations got;
+  add_prior(rho, Vec4::Zero(), P0_inv, &got);
+  sums.add_to(&got);
+  EXPECT_NEAR(got.cost, ref.cost, 1e-11 * ref.cost);
+  EXPECT_LT(rel(got.gradient, ref.gradient), 1e-10);
+  EXPECT_LT(rel(got.hessian, ref.hessian), 1e-10);
+  EXPECT_LT(rel(got.information, ref.information), 1e-10);
+  EXPECT_LT(rel(got.gradient_by_compliance, ref.gradient_by_compliance), 1e-10);
+}
+
+TEST(TermKernel, DegeneratePointsAreLeftToTheReference) {
+  const Mat2 S_inv = Mat2::Identity() * 100.0;
+  const StateFrame x(Vec4::Zero());
+  for (const Case& c : cases()) {
+    Observation o;
+    o.p_t = c.feature.p;  // on the line, on the circle's centre, on the vertex
+    o.u_n = Vec2::UnitY();
+    o.force_N = 2.0;
+    TermSums t;
+    EXPECT_FALSE(add_exact_term(o, x, tool(), c.feature, S_inv, &t)) << c.name;
+    EXPECT_EQ(t.cost, 0.0);
+    EXPECT_LT(exact_cost_term(o, x, tool(), c.feature, S_inv), 0.0);
+    // add_term falls back and still gives the reference's finite terms.
+    add_term(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &t);
+    WeightedResidual wr;
+    weighted_residual(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &wr);
+    NormalEquations ref, got;
+    add_residual(wr, S_inv, o.force_N, &ref);
+    t.add_to(&got);
+    EXPECT_TRUE(got.hessian.allFinite());
+    EXPECT_LT(rel(got.hessian, ref.hessian), 1e-13);
+    EXPECT_NEAR(cost_term(o, x, tool(), ContactModel::Exact, c.feature, S_inv), ref.cost, 1e-12);
+  }
+  // On the circle itself (not its centre).
+  Feature circle = cases()[1].feature;
+  Observation on;
+  on.p_t = circle.p + Vec2(circle.radius, 0.0);
+  on.u_n = Vec2::UnitX();
+  TermSums t;
+  EXPECT_FALSE(add_exact_term(on, x, tool(), circle, S_inv, &t));
+}
+
+}  // namespace
+}  // namespace sram
