@@ -156,9 +156,32 @@ void Registration::match(const StateFrame& x, std::vector<Feature>* features, si
         continue;
       }
       if (mt.other3 - moved > 0.0) {
-        const ClosestPoint cn = model_->closest_point_near(q, mt.anchor);
-        if (cn.distance <= mt.other3 - moved) {  // one of the anchor and its neighbours
-          out = cn.feature;
+        // The anchor and its neighbours, ties to the lowest index (as the brute force).
+        const int m = static_cast<int>(loop.size()), a = mt.anchor;
+        const int prev = (a + m - 1) % m, next = (a + 1) % m;
+        ClosestPoint best = cp;
+        best.primitive = a;
+        double other1 = mt.other3 - moved;
+        for (int j : {prev, next}) {
+          if (j == a) continue;
+          ClosestPoint cj = closest_point(loop[j], q);
+          other1 = std::min(other1, cj.distance);
+          if (cj.distance < best.distance || (cj.distance == best.distance && j < best.primitive)) {
+            best = cj;
+            best.primitive = j;
+          }
+        }
+        if (best.distance <= mt.other3 - moved) {  // one of the anchor and its neighbours
+          out = best.feature;
+          if (best.primitive == a) {  // re-centred at q, other1 now from the neighbours at q
+            mt.q_full = q;
+            mt.other3 -= moved;
+            mt.other1 = other1;
+            mt.anchor_feature = cp.feature;
+            mt.safe2 = safe_radius2(loop[a], cp, q, other1);
+          } else {
+            full_match(q, &mt);  // the contact moved on to a neighbour: anchor there
+          }
           continue;
         }
       }
