@@ -220,7 +220,8 @@ ClosestPoint closest_point(const Primitive& p, const Vec2& q) {
   if (f >= 0.0) {
     ClosestPoint cp;
     cp.s = f;
-    cp.point = on_circle(p.centre, p.radius, ang);
+    // c + r d / |d| is (cos, sin) of atan2(d) without the trigonometry (equal to rounding).
+    cp.point = rq > 0.0 ? Vec2(p.centre + (p.radius / rq) * d) : on_circle(p.centre, p.radius, ang);
     cp.feature.kind = Feature::Kind::Circle;
     cp.feature.p = p.centre;
     cp.feature.radius = p.radius;
