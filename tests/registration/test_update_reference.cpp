@@ -138,5 +138,35 @@ TEST(UpdateReference, BoundedCovarianceEqualsTheReference) {
   EXPECT_LT(worst, 1e-9);
 }
 
+// The hints' no-search ball and their re-centring/re-anchoring: after every update of an estimate
+// that keeps moving (as while converging, and back and forth as BM_UpdateMoving), the features
+// held are those of the exhaustive closest point, on the paper part and on the cover with fillets
+// and a notch (arcs, tangent junctions, sharp corners).
+TEST(UpdateReference, MatchesEqualTheExhaustiveSearchWhileTheEstimateMoves) {
+  const RegistrationConfig cfg = paper_config();
+  for (const Loop& loop : {paper_part(), testing::cover_with_notch()}) {
+    testing::SyntheticJob job;
+    job.rho_true = Vec4(2, 1, 4 * M_PI / 180, -2);
+    const std::vector<Observation> all = testing::synthetic_observations(loop, job, 700);
+    Registration reg(std::make_shared<CadModel>(loop), cfg);
+    for (const Observation& o : all) reg.add(o);
+    int checked = 0;
+    for (int k = 0; k < 30; ++k) {
+      if (k >= 10) reg.set_rho(reg.rho() + ((k % 2) ? 1.0 : -1.0) * Vec4(0.3, -0.2, 0.2 * M_PI / 180, 0.1));
+      reg.update();
+      const std::vector<Feature> got = reg.correspondences();
+      const std::vector<Feature> ref = reference_features(loop, all, reg.rho(), cfg);
+      ASSERT_EQ(got.size(), ref.size());
+      for (size_t i = 0; i < ref.size(); ++i, ++checked) {
+        ASSERT_EQ(int(got[i].kind), int(ref[i].kind)) << "update " << k << " observation " << i;
+        ASSERT_LT((got[i].p - ref[i].p).norm(), 1e-12) << "update " << k << " observation " << i;
+        ASSERT_LT((got[i].t - ref[i].t).norm(), 1e-12);
+        ASSERT_EQ(got[i].radius, ref[i].radius);
+      }
+    }
+    EXPECT_EQ(checked, 30 * 700);
+  }
+}
+
 }  // namespace
 }  // namespace sram
