@@ -17,5 +17,6 @@ void add_compare_command(CLI::App& app);
 void add_serve_command(CLI::App& app);
 void add_devices_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_process_compare_command(CLI::App& app);  // issue 12
 
 }  // namespace sram::app

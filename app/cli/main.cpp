@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   sram::app::add_serve_command(app);
   sram::app::add_devices_command(app);
   sram::app::add_run_command(app);
+  sram::app::add_process_compare_command(app);  // issue 12
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

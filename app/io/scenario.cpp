@@ -193,6 +193,11 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "nominal_pose" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x_mm"
     << YAML::Value << s.nominal_pose[0] << YAML::Key << "y_mm" << YAML::Value << s.nominal_pose[1] << YAML::Key
     << "theta_deg" << YAML::Value << s.nominal_pose[2] << YAML::EndMap;
+  // issue 12: simulator (the as-made part)
+  e << YAML::Key << "as_made" << YAML::Value << YAML::BeginMap << YAML::Key << "offset_mm" << YAML::Value
+    << s.as_made_offset_mm << YAML::Key << "feature_offset" << YAML::Value << YAML::BeginMap << YAML::Key
+    << "primitive" << YAML::Value << s.as_made_feature << YAML::Key << "offset_mm" << YAML::Value
+    << s.as_made_feature_offset_mm << YAML::EndMap << YAML::EndMap;
   e << YAML::EndMap;
   e << YAML::Key << "truth" << YAML::Value << YAML::BeginMap;
   emit_list(e, "rho", s.truth_rho);
@@ -204,7 +209,10 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "tool" << YAML::Value << YAML::BeginMap << YAML::Key << "diameter_mm" << YAML::Value
     << s.tool_diameter_mm << YAML::Key << "stiffness_N_per_m" << YAML::Value << s.tool_stiffness_N_per_m << YAML::Key
     << "stiffness_error" << YAML::Value << s.tool_stiffness_error << YAML::Key << "radius_tolerance_mm"
-    << YAML::Value << s.tool_radius_tolerance_mm << YAML::EndMap;
+    << YAML::Value << s.tool_radius_tolerance_mm;
+  e << YAML::Key << "wear_mm_per_m" << YAML::Value << s.tool_wear_mm_per_m << YAML::Key << "wear_mm_per_mm2"
+    << YAML::Value << s.tool_wear_mm_per_mm2;  // issue 12: simulator
+  e << YAML::EndMap;
   e << YAML::Key << "process" << YAML::Value << YAML::BeginMap << YAML::Key << "force_desired_N" << YAML::Value
     << s.force_desired_N << YAML::Key << "feed_mm_per_s" << YAML::Value << s.feed_mm_per_s << YAML::Key
     << "spindle_rpm" << YAML::Value << s.spindle_rpm << YAML::Key << "noise_amplitude_N" << YAML::Value
@@ -212,8 +220,11 @@ std::string scenario_yaml(const Scenario& s) {
     << "lead_in_mm" << YAML::Value << s.lead_in_mm << YAML::Key << "overlap_mm" << YAML::Value << s.overlap_mm
     << YAML::Key << "start_fraction" << YAML::Value << s.start_fraction << YAML::EndMap;
   e << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "repeatability_mm" << YAML::Value
-    << s.robot_repeatability_mm << YAML::Key << "position_noise_mm" << YAML::Value << s.position_noise_mm
-    << YAML::EndMap;
+    << s.robot_repeatability_mm << YAML::Key << "position_noise_mm" << YAML::Value << s.position_noise_mm;
+  e << YAML::Key << "lag_cycles" << YAML::Value << s.robot_lag_cycles << YAML::Key << "tracking_tau_s"
+    << YAML::Value << s.robot_tracking_tau_s << YAML::Key << "stiffness_N_per_m" << YAML::Value
+    << s.robot_stiffness_N_per_m;  // issue 12: simulator
+  e << YAML::EndMap;
   e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap << YAML::Key << "rate_hz" << YAML::Value
     << s.controller_rate_hz << YAML::Key << "m_a" << YAML::Value << s.m_a << YAML::Key << "b_a" << YAML::Value
     << s.b_a << YAML::Key << "k_a" << YAML::Value << s.k_a << YAML::EndMap;
@@ -236,6 +247,31 @@ std::string scenario_yaml(const Scenario& s) {
   emit_list(e, "forces_N", s.probe_forces_N);
   e << YAML::Key << "settle_s" << YAML::Value << s.probe_settle_s << YAML::Key << "hold_s" << YAML::Value
     << s.probe_hold_s << YAML::EndMap;
+  // issue 12: simulator
+  e << YAML::Key << "burrs" << YAML::Value << YAML::BeginMap << YAML::Key << "density" << YAML::Value
+    << s.burrs_density << YAML::Key << "height_min_mm" << YAML::Value << s.burrs_height_min_mm << YAML::Key
+    << "height_max_mm" << YAML::Value << s.burrs_height_max_mm << YAML::Key << "length_min_mm" << YAML::Value
+    << s.burrs_length_min_mm << YAML::Key << "length_max_mm" << YAML::Value << s.burrs_length_max_mm << YAML::Key
+    << "removal_mm_per_N_s" << YAML::Value << s.burrs_removal_mm_per_N_s << YAML::Key << "cell_mm" << YAML::Value
+    << s.burrs_cell_mm << YAML::EndMap;
+  e << YAML::Key << "contact" << YAML::Value << YAML::BeginMap << YAML::Key << "model" << YAML::Value
+    << s.contact_law << YAML::Key << "reference_interference_mm" << YAML::Value
+    << s.contact_reference_interference_mm << YAML::Key << "friction_mu" << YAML::Value << s.contact_friction_mu
+    << YAML::EndMap;
+  e << YAML::Key << "path" << YAML::Value << YAML::BeginMap << YAML::Key << "laps" << YAML::Value << s.path_laps
+    << YAML::EndMap;
+  e << YAML::Key << "modulation" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "feed" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
+    << s.feed_modulation << YAML::Key << "min_fraction" << YAML::Value << s.feed_min_fraction << YAML::Key
+    << "sigma_ref_mm" << YAML::Value << s.feed_sigma_ref_mm << YAML::Key << "corner_mm" << YAML::Value
+    << s.feed_corner_mm << YAML::Key << "lookahead_mm" << YAML::Value << s.feed_lookahead_mm << YAML::Key
+    << "force_threshold_N" << YAML::Value << s.feed_force_threshold_N << YAML::Key << "force_gain_per_N"
+    << YAML::Value << s.feed_force_gain_per_N << YAML::Key << "rate_down_per_s" << YAML::Value
+    << s.feed_rate_down_per_s << YAML::Key << "rate_up_per_s" << YAML::Value << s.feed_rate_up_per_s << YAML::EndMap;
+  e << YAML::Key << "spring" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
+    << s.spring_modulation << YAML::Key << "k_max_N_per_m" << YAML::Value << s.spring_k_max_N_per_m << YAML::Key
+    << "sigma0_mm" << YAML::Value << s.spring_sigma0_mm << YAML::EndMap;
+  e << YAML::EndMap;
   e << YAML::Key << "seed" << YAML::Value << s.seed;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
@@ -351,6 +387,54 @@ Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
   s.probe_forces_N = r.numbers<2>("probe.forces_N", s.probe_forces_N, 0, 1e4, true);
   s.probe_settle_s = r.number("probe.settle_s", s.probe_settle_s, 0, 60);
   s.probe_hold_s = r.number("probe.hold_s", s.probe_hold_s, 0, 600, true);
+  // issue 12: simulator
+  s.burrs_density = r.number("burrs.density", s.burrs_density, 0, 1);
+  s.burrs_height_min_mm = r.number("burrs.height_min_mm", s.burrs_height_min_mm, 0, 10);
+  s.burrs_height_max_mm = r.number("burrs.height_max_mm", s.burrs_height_max_mm, 0, 10);
+  s.burrs_length_min_mm = r.number("burrs.length_min_mm", s.burrs_length_min_mm, 0, 1e4, true);
+  s.burrs_length_max_mm = r.number("burrs.length_max_mm", s.burrs_length_max_mm, 0, 1e4, true);
+  s.burrs_removal_mm_per_N_s = r.number("burrs.removal_mm_per_N_s", s.burrs_removal_mm_per_N_s, 0, 1e4);
+  s.burrs_cell_mm = r.number("burrs.cell_mm", s.burrs_cell_mm, 0, 10, true);
+  if (s.burrs_height_max_mm < s.burrs_height_min_mm)
+    r.fail_key("burrs.height_max_mm", "key 'burrs.height_max_mm' must not be below burrs.height_min_mm");
+  if (s.burrs_length_max_mm < s.burrs_length_min_mm)
+    r.fail_key("burrs.length_max_mm", "key 'burrs.length_max_mm' must not be below burrs.length_min_mm");
+  s.as_made_offset_mm = r.number("part.as_made.offset_mm", s.as_made_offset_mm, 0, 5);
+  const double feature = r.number("part.as_made.feature_offset.primitive", s.as_made_feature, -1, 1e6);
+  if (feature != std::floor(feature))
+    r.fail_key("part.as_made.feature_offset.primitive", "key 'part.as_made.feature_offset.primitive' must be a whole number");
+  s.as_made_feature = static_cast<int>(feature);
+  s.as_made_feature_offset_mm = r.number("part.as_made.feature_offset.offset_mm", s.as_made_feature_offset_mm, -2, 2);
+  s.tool_wear_mm_per_m = r.number("tool.wear_mm_per_m", s.tool_wear_mm_per_m, 0, 10);
+  s.tool_wear_mm_per_mm2 = r.number("tool.wear_mm_per_mm2", s.tool_wear_mm_per_mm2, 0, 10);
+  s.contact_law = r.text("contact.model", s.contact_law, {"linear", "hertz"});
+  s.contact_reference_interference_mm =
+      r.number("contact.reference_interference_mm", s.contact_reference_interference_mm, 0, 10, true);
+  s.contact_friction_mu = r.number("contact.friction_mu", s.contact_friction_mu, 0, 5);
+  const double lag = r.number("robot.lag_cycles", s.robot_lag_cycles, 0, 1000);
+  if (lag != std::floor(lag)) r.fail_key("robot.lag_cycles", "key 'robot.lag_cycles' must be a whole number");
+  s.robot_lag_cycles = static_cast<int>(lag);
+  s.robot_tracking_tau_s = r.number("robot.tracking_tau_s", s.robot_tracking_tau_s, 0, 10);
+  s.robot_stiffness_N_per_m = r.number("robot.stiffness_N_per_m", s.robot_stiffness_N_per_m, 0, 1e9);
+  if (s.robot_stiffness_N_per_m > 0 && s.robot_stiffness_N_per_m < 1000)
+    r.fail_key("robot.stiffness_N_per_m", "key 'robot.stiffness_N_per_m' must be 0 (rigid) or >= 1000 N/m");
+  const double laps = r.number("path.laps", s.path_laps, 1, 1000);
+  if (laps != std::floor(laps)) r.fail_key("path.laps", "key 'path.laps' must be a whole number");
+  s.path_laps = static_cast<int>(laps);
+  s.feed_modulation = r.flag("modulation.feed.enabled", s.feed_modulation);
+  s.feed_min_fraction = r.number("modulation.feed.min_fraction", s.feed_min_fraction, 0, 1, true);
+  s.feed_sigma_ref_mm = r.number("modulation.feed.sigma_ref_mm", s.feed_sigma_ref_mm, 0, 1e3, true);
+  s.feed_corner_mm = r.number("modulation.feed.corner_mm", s.feed_corner_mm, 0, 1e3);
+  s.feed_lookahead_mm = r.number("modulation.feed.lookahead_mm", s.feed_lookahead_mm, 0, 1e3);
+  s.feed_force_threshold_N = r.number("modulation.feed.force_threshold_N", s.feed_force_threshold_N, 0, 1e4);
+  s.feed_force_gain_per_N = r.number("modulation.feed.force_gain_per_N", s.feed_force_gain_per_N, 0, 1e3);
+  s.feed_rate_down_per_s = r.number("modulation.feed.rate_down_per_s", s.feed_rate_down_per_s, 0, 1e4, true);
+  s.feed_rate_up_per_s = r.number("modulation.feed.rate_up_per_s", s.feed_rate_up_per_s, 0, 1e4, true);
+  s.spring_modulation = r.flag("modulation.spring.enabled", s.spring_modulation);
+  s.spring_k_max_N_per_m = r.number("modulation.spring.k_max_N_per_m", s.spring_k_max_N_per_m, 0, 1e9);
+  s.spring_sigma0_mm = r.number("modulation.spring.sigma0_mm", s.spring_sigma0_mm, -1, 1e3);
+  if (s.spring_sigma0_mm != -1 && !(s.spring_sigma0_mm > 0))
+    r.fail_key("modulation.spring.sigma0_mm", "key 'modulation.spring.sigma0_mm' must be > 0 (or -1: sram.sigma_a0_mm)");
   const double seed = r.number("seed", s.seed, 0, 4294967295.0);
   if (seed != std::floor(seed)) r.fail_key("seed", "key 'seed' must be a whole number");
   s.seed = static_cast<unsigned>(seed);

@@ -74,6 +74,37 @@ struct Scenario {
   double probe_settle_s = 0.3;                    // per level, before samples are kept
   double probe_hold_s = 2.0;                      // per level, samples averaged
 
+  // issue 12: simulator (field realism: burrs, as-made parts, tool wear, contact, robot; all off
+  // by default) and SRAM-D-style process control (modulation.*, off by default).
+  double burrs_density = 0;                       // burrs.density: fraction of the edge (0: none)
+  double burrs_height_min_mm = 0.1, burrs_height_max_mm = 0.5;   // burrs.height_*: peak, uniform
+  double burrs_length_min_mm = 2, burrs_length_max_mm = 10;      // burrs.length_*: uniform
+  double burrs_removal_mm_per_N_s = 4;            // burrs.removal_mm_per_N_s: cutting-model kappa
+  double burrs_cell_mm = 0.1;                     // burrs.cell_mm: resolution along the edge
+  double as_made_offset_mm = 0;                   // part.as_made.offset_mm: whole outline, outward
+  int as_made_feature = -1;                       // part.as_made.feature_offset.primitive (-1: none)
+  double as_made_feature_offset_mm = 0;           // part.as_made.feature_offset.offset_mm
+  double tool_wear_mm_per_m = 0;                  // tool.wear_mm_per_m: radius lost per m machined
+  double tool_wear_mm_per_mm2 = 0;                // tool.wear_mm_per_mm2: per mm^2 of burr removed
+  std::string contact_law = "linear";             // contact.model: linear | hertz (the TRUE contact)
+  double contact_reference_interference_mm = 0.15;  // contact.reference_interference_mm (hertz)
+  double contact_friction_mu = 0;                 // contact.friction_mu: tangential / normal force
+  int robot_lag_cycles = 0;                       // robot.lag_cycles: pure delay of the command
+  double robot_tracking_tau_s = 0;                // robot.tracking_tau_s: first-order lag (0: none)
+  double robot_stiffness_N_per_m = 0;             // robot.stiffness_N_per_m: compliance (0: rigid)
+  int path_laps = 1;                              // path.laps: full laps before process.overlap_mm
+  bool feed_modulation = false;                   // modulation.feed.enabled
+  double feed_min_fraction = 0.3;                 // modulation.feed.min_fraction of the nominal feed
+  double feed_sigma_ref_mm = 0.5;                 // modulation.feed.sigma_ref_mm: sigma_a that halves it
+  double feed_corner_mm = 5;                      // modulation.feed.corner_mm: 1 / (1 + corner kappa)
+  double feed_lookahead_mm = 5;                   // modulation.feed.lookahead_mm: corners seen ahead
+  double feed_force_threshold_N = 1;              // modulation.feed.force_threshold_N above f_d
+  double feed_force_gain_per_N = 0.5;             // modulation.feed.force_gain_per_N
+  double feed_rate_down_per_s = 5, feed_rate_up_per_s = 1;  // modulation.feed.rate_*_per_s
+  bool spring_modulation = false;                 // modulation.spring.enabled
+  double spring_k_max_N_per_m = 20000;            // modulation.spring.k_max_N_per_m
+  double spring_sigma0_mm = 0.05;                 // modulation.spring.sigma0_mm (-1: sram.sigma_a0_mm)
+
   unsigned seed = 1;
 };
 

@@ -1,5 +1,6 @@
 #include "app/sim/simulate.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <unistd.h>
 #include <sstream>
@@ -90,6 +91,24 @@ nlohmann::json summary_json(const SimulationReport& r) {
   j["observations"] = r.sram.observations;
   if (r.probed) j["compliance_probe"] = probe_json(r.probe);
   j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
+  // issue 12: simulator (only in scenarios that switch a field model on, so paper.yaml's summary
+  // stays as it was)
+  if (field_world(r.setup.scenario)) {
+    j["cycle_time_s"] = {{"nominal", r.nominal.cycle_time_s}, {"sram", r.sram.cycle_time_s}};
+    j["tool_wear_mm"] = {{"nominal", r.nominal.tool_wear_mm}, {"sram", r.sram.tool_wear_mm}};
+    j["machined_mm"] = {{"nominal", r.nominal.machined_mm}, {"sram", r.sram.machined_mm}};
+  }
+  if (r.sram.burred) {
+    auto burr = [](const RunResult& run) {
+      return json{{"removed_fraction", run.burr_removed_fraction},
+                  {"residual_max_mm", run.burr_residual_max_mm},
+                  {"residual_mean_mm", run.burr_residual_mean_mm}};
+    };
+    j["burrs"] = {{"nominal", burr(r.nominal)}, {"sram", burr(r.sram)},
+                  {"initial_volume_mm2", r.setup.burrs->initial_volume_mm2()},
+                  {"initial_max_mm", *std::max_element(r.setup.burrs->initial_heights_mm().begin(),
+                                                       r.setup.burrs->initial_heights_mm().end())}};
+  }
   j["warnings"] = r.warnings;
   j["unreachable"] = json::array();
   for (const UnreachedStretch& u : r.unreached)
@@ -118,8 +137,27 @@ std::string trace_csv(const SimulationReport& r) {
   return out.str();
 }
 
+bool field_world(const Scenario& s) {
+  return s.burrs_density > 0.0 || s.as_made_offset_mm > 0.0 || (s.as_made_feature >= 0 && s.as_made_feature_offset_mm != 0.0) ||
+         s.tool_wear_mm_per_m > 0.0 || s.tool_wear_mm_per_mm2 > 0.0 || s.contact_law != "linear" ||
+         s.contact_friction_mu > 0.0 || s.robot_lag_cycles > 0 || s.robot_tracking_tau_s > 0.0 ||
+         s.robot_stiffness_N_per_m > 0.0 || s.path_laps > 1 || s.feed_modulation || s.spring_modulation;
+}
+
+std::string burrs_csv(const SimulationReport& r) {
+  std::ostringstream out;
+  out << "s_mm,initial_mm,nominal_mm,sram_mm\n";
+  out.precision(6);
+  const BurrProfile& b = *r.setup.burrs;
+  for (size_t i = 0; i < b.initial_heights_mm().size(); ++i)
+    out << (i + 0.5) * b.cell_mm() << ',' << b.initial_heights_mm()[i] << ',' << r.nominal.burr_residual_mm[i] << ','
+        << r.sram.burr_residual_mm[i] << '\n';
+  return out.str();
+}
+
 void write_simulation_outputs(const SimulationReport& r, const std::string& out_dir) {
   write_json_file(out_dir + "/summary.json", summary_json(r));
+  if (r.sram.burred && r.nominal.burred) write_text_file(out_dir + "/burrs.csv", burrs_csv(r));  // issue 12
   write_text_file(out_dir + "/trace.csv", trace_csv(r));
   write_simulation_figures(r.setup, r.nominal, r.sram, out_dir + "/fig6.png", out_dir + "/fig7.png");
 }
@@ -153,7 +191,26 @@ std::string summary_table(const nlohmann::json& j) {
                 j["path_error_max_mm"]["nominal"].get<double>(), j["path_error_max_mm"]["sram"].get<double>(),
                 j["sram_update_us"]["median"].get<double>(), j["sram_update_us"]["p99"].get<double>(),
                 realtime.c_str());
-  return buf;
+  std::string out = buf;
+  // issue 12: simulator
+  if (j.contains("burrs")) {
+    const auto& b = j["burrs"];
+    std::snprintf(buf, sizeof buf,
+                  "  burrs removed   nominal %.1f%%   sram %.1f%%   residual max %.3f / %.3f mm, mean %.3f / %.3f mm "
+                  "(as made: max %.3f mm)\n",
+                  100.0 * b["nominal"]["removed_fraction"].get<double>(), 100.0 * b["sram"]["removed_fraction"].get<double>(),
+                  b["nominal"]["residual_max_mm"].get<double>(), b["sram"]["residual_max_mm"].get<double>(),
+                  b["nominal"]["residual_mean_mm"].get<double>(), b["sram"]["residual_mean_mm"].get<double>(),
+                  b["initial_max_mm"].get<double>());
+    out += buf;
+  }
+  if (j.contains("tool_wear_mm")) {
+    std::snprintf(buf, sizeof buf, "  tool wear       nominal %.4f mm   sram %.4f mm   cycle time %.1f / %.1f s\n",
+                  j["tool_wear_mm"]["nominal"].get<double>(), j["tool_wear_mm"]["sram"].get<double>(),
+                  j["cycle_time_s"]["nominal"].get<double>(), j["cycle_time_s"]["sram"].get<double>());
+    out += buf;
+  }
+  return out;
 }
 
 }  // namespace sram::app

@@ -30,6 +30,10 @@ bool converged(const Vec4& error_rad);
 
 nlohmann::json summary_json(const SimulationReport& r);
 std::string trace_csv(const SimulationReport& r);
+/// issue 12: simulator. Whether any field model is on (then summary.json gets cycle_time_s,
+/// tool_wear_mm, machined_mm); burrs.csv: s_mm, initial_mm, nominal_mm, sram_mm per burr cell.
+bool field_world(const Scenario& s);
+std::string burrs_csv(const SimulationReport& r);
 /// summary.json, trace.csv, fig6.png and fig7.png into out_dir.
 void write_simulation_outputs(const SimulationReport& r, const std::string& out_dir);
 /// The short table printed at the end of a run.

@@ -10,6 +10,7 @@
 #include "control/admittance.hpp"
 #include "control/admittance_gain.hpp"
 #include "control/path_correction.hpp"
+#include "control/sim/as_made_part.hpp"
 #include "registration/error.hpp"
 #include "registration/bounded_registration.hpp"
 
@@ -64,8 +65,38 @@ SimulationSetup prepare_simulation(const Scenario& s, const Part& part) {
   setup.part = part;
   setup.nominal = std::make_shared<CadModel>(part.outer);
   setup.rho_true = rho_from_deg(s.truth_rho);
+  // issue 12: simulator. The part as made (tolerance offset, one feature off the drawing).
+  const bool as_made = s.as_made_offset_mm > 0.0 || (s.as_made_feature >= 0 && s.as_made_feature_offset_mm != 0.0);
+  Loop made = part.outer;
+  if (as_made) {
+    AsMadeConfig ac;
+    ac.offset_mm = s.as_made_offset_mm;
+    ac.feature = s.as_made_feature;
+    ac.feature_offset_mm = s.as_made_feature_offset_mm;
+    try {
+      made = as_made_outline(part.outer, ac);
+    } catch (const InputError& e) {
+      throw InputError(located(s.path, 0, e.what()));
+    }
+  }
   setup.truth = std::make_shared<CadModel>(
-      transformed(part.outer, setup.rho_true[kTheta], Vec2(setup.rho_true[kDx], setup.rho_true[kDy])));
+      transformed(made, setup.rho_true[kTheta], Vec2(setup.rho_true[kDx], setup.rho_true[kDy])));
+  if (s.burrs_density > 0.0) {
+    // The same seed gives the same burrs in every run (nominal, SRAM, modulated).
+    BurrConfig bc;
+    bc.cell_mm = s.burrs_cell_mm;
+    bc.removal_mm_per_N_s = s.burrs_removal_mm_per_N_s;
+    auto burrs = std::make_shared<BurrProfile>(perimeter(setup.truth->contour()), bc);
+    BurrDistribution d;
+    d.density = s.burrs_density;
+    d.height_min_mm = s.burrs_height_min_mm;
+    d.height_max_mm = s.burrs_height_max_mm;
+    d.length_min_mm = s.burrs_length_min_mm;
+    d.length_max_mm = s.burrs_length_max_mm;
+    std::mt19937_64 rng(static_cast<uint64_t>(s.seed) ^ 0xb0a7b0a7ULL);
+    burrs->add_random(d, rng);
+    setup.burrs = burrs;
+  }
   setup.tool_radius_true_mm = 0.5 * s.tool_diameter_mm + setup.rho_true[kDr];
   if (setup.tool_radius_true_mm <= 0.0)
     throw InputError(located(s.path, 0, "key 'truth.rho' makes the true tool radius <= 0"));
@@ -77,6 +108,8 @@ SimulationSetup prepare_simulation(const Scenario& s, const Part& part) {
   pc.rate_hz = s.controller_rate_hz;
   pc.lead_in_mm = s.lead_in_mm;
   pc.overlap_mm = s.overlap_mm;
+  // issue 12: simulator. More laps: the planner's overlap wraps around the lap.
+  if (s.path_laps > 1) pc.overlap_mm += (s.path_laps - 1) * offset_path(part.outer, pc.offset_mm).length_mm;
   pc.start_fraction = s.start_fraction;
   setup.path = plan_path(part.outer, pc);
 
@@ -113,6 +146,20 @@ JobSpec job_spec(const SimulationSetup& setup, bool sram) {
   c.rho_seed = setup.rho_seed;
   c.P_seed = setup.P_seed;
   c.contact_threshold_N = s.contact_threshold_N;
+  // issue 12: process control (modulation.*; the spring acts in SRAM runs only)
+  c.feed.enabled = s.feed_modulation;
+  c.feed.min_fraction = s.feed_min_fraction;
+  c.feed.sigma_ref_mm = s.feed_sigma_ref_mm;
+  c.feed.corner_mm = s.feed_corner_mm;
+  c.feed.lookahead_mm = s.feed_lookahead_mm;
+  c.feed.force_threshold_N = s.feed_force_threshold_N;
+  c.feed.force_gain_per_N = s.feed_force_gain_per_N;
+  c.feed.rate_down_per_s = s.feed_rate_down_per_s;
+  c.feed.rate_up_per_s = s.feed_rate_up_per_s;
+  c.spring.enabled = s.spring_modulation && sram;
+  c.spring.k_min_N_per_m = s.k_a;
+  c.spring.k_max_N_per_m = std::max(s.k_a, s.spring_k_max_N_per_m);
+  c.spring.sigma0_mm = s.spring_sigma0_mm > 0.0 ? s.spring_sigma0_mm : s.sigma_a0_mm;
 
   EstimatorCoreConfig& e = job.estimator;
   e.registration = registration_config(s);
@@ -141,6 +188,19 @@ SimCellConfig sim_cell_config(const SimulationSetup& setup, unsigned noise_seed)
   c.robot.noise_seed = noise_seed;
   c.force_along_planned_normal = true;
   c.cutting_force = false;
+  // issue 12: simulator
+  c.world.burrs = setup.burrs;
+  c.world.step_s = 1.0 / s.controller_rate_hz;
+  c.world.hertz = s.contact_law == "hertz";
+  c.world.reference_interference_mm = s.contact_reference_interference_mm;
+  c.world.wear_mm_per_m = s.tool_wear_mm_per_m;
+  c.world.wear_mm_per_mm2 = s.tool_wear_mm_per_mm2;
+  c.world.force.friction_mu = s.contact_friction_mu;
+  c.cutting_force = s.contact_friction_mu > 0.0;
+  c.robot.lag_cycles = s.robot_lag_cycles;
+  c.robot.tracking_tau_s = s.robot_tracking_tau_s;
+  c.robot.cycle_s = 1.0 / s.controller_rate_hz;
+  c.robot_stiffness_N_per_m = s.robot_stiffness_N_per_m;
   return c;
 }
 
@@ -165,7 +225,8 @@ class SimulationSink : public RecordSink {
     const Scenario& s = setup_.scenario;
     const size_t k = row.path_index;
     const SimContact& contact = cell_.world().last_contact();
-    const Vec2 tool = cell_.robot().actual_mm().head<2>();
+    const Vec2 tool = cell_.tool_mm().head<2>();
+    ++cycles_;
     double e_path = std::nan("");
     if (!row.lead_in) {
       e_path = path_error_mm(setup_, row.command_point);
@@ -224,6 +285,7 @@ class SimulationSink : public RecordSink {
     r_.path_error_rms_mm = err_count_ ? std::sqrt(err_sq_ / err_count_) : 0.0;
     r_.path_error_max_mm = err_max_;
     r_.force_error_rms_N = force_count_ ? std::sqrt(force_sq_ / force_count_) : 0.0;
+    r_.cycle_time_s = static_cast<double>(cycles_) / setup_.scenario.controller_rate_hz;
   }
 
  private:
@@ -237,6 +299,7 @@ class SimulationSink : public RecordSink {
   bool update_pending_ = false;
   double err_sq_ = 0, err_max_ = 0, force_sq_ = 0;
   size_t err_count_ = 0, force_count_ = 0;
+  size_t cycles_ = 0;
 };
 
 }  // namespace
@@ -276,11 +339,31 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   const EstimatorCore& core = runtime.core();
   result.wall_s = stats.lockstep.wall_s;
   result.simulated_s = setup.path.size() / setup.scenario.controller_rate_hz;
+  if (setup.scenario.feed_modulation) result.simulated_s = result.cycle_time_s;  // issue 12: the feed varies
   result.rho_final = options.sram ? core.registration().rho() : setup.rho_seed;
   result.P_eq17 = options.sram ? core.covariance() : setup.P_seed;
   result.P_final = options.sram ? core.honest_covariance() : setup.P_seed;
   result.observations = options.sram ? core.registration().size() : result.observation_log.size();
+  // issue 12: simulator
+  result.tool_wear_mm = cell.world().tool_wear_mm();
+  result.machined_mm = cell.world().machined_mm();
+  if (const BurrProfile* b = cell.world().burrs()) burr_metrics(*b, &result);
   return result;
+}
+
+void burr_metrics(const BurrProfile& p, RunResult* r) {
+  r->burred = true;
+  r->burr_removed_fraction = p.removed_fraction();
+  r->burr_residual_max_mm = p.max_height_mm();
+  r->burr_residual_mm = p.heights_mm();
+  double sum = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < p.heights_mm().size(); ++i)
+    if (p.initial_heights_mm()[i] > 0.0) {
+      sum += p.heights_mm()[i];
+      ++n;
+    }
+  r->burr_residual_mean_mm = n ? sum / n : 0.0;
 }
 
 }  // namespace sram::app

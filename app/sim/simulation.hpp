@@ -18,6 +18,7 @@
 #include "app/io/scenario.hpp"
 #include "control/runtime/job_runtime.hpp"
 #include "control/sim/sim_devices.hpp"
+#include "contact/burr.hpp"
 #include "contact/point_accumulator.hpp"
 #include "control/admittance_gain.hpp"
 #include "registration/bounded_registration.hpp"
@@ -38,6 +39,8 @@ struct SimulationSetup {
   double tool_radius_true_mm = 0.0;
   Vec4 rho_seed = Vec4::Zero();               // the estimator's rho0
   Mat4 P_seed = Mat4::Identity();             // and P0
+  // issue 12: simulator
+  std::shared_ptr<const BurrProfile> burrs;   // as made, along the true outline (null: none)
 };
 
 /// The estimator side of a scenario, shared by the live loop and the offline evaluation so that
@@ -105,7 +108,16 @@ struct RunResult {
   std::vector<double> path_error_t_s, path_error_mm;  // at the SRAM rate
   std::vector<double> observation_t_s;   // every observation the accumulator produced ...
   std::vector<Observation> observation_log;  // ... in both runs (the estimator holds the same in SRAM runs)
+  // issue 12: simulator. The world after the run.
+  double cycle_time_s = 0;               // controller cycles run / rate (the lap's duration)
+  double tool_wear_mm = 0, machined_mm = 0;
+  bool burred = false;
+  double burr_removed_fraction = 1, burr_residual_max_mm = 0, burr_residual_mean_mm = 0;
+  std::vector<double> burr_residual_mm;  // per cell of the burr profile, along the true outline
 };
+
+/// issue 12: simulator. Burr metrics of a profile: residual mean over the cells that had a burr.
+void burr_metrics(const BurrProfile& p, RunResult* r);
 
 struct RunOptions {
   bool sram = true;

@@ -28,6 +28,39 @@ ControlCycle::ControlCycle(std::shared_ptr<const std::vector<PathSample>> path, 
   current_ = path_->front();
   command_point_ = current_.p;
   command_normal_ = current_.u_n;
+  // issue 12: process control
+  k_a_ = config_.admittance.k_a_N_per_m;
+  if (config_.feed.enabled) corner_ = corner_factors(*path_, config_.feed);
+  if (config_.spring.enabled) {
+    check(config_.spring);
+    for (int i = 0; i < config_.spring.levels; ++i) {
+      AdmittanceConfig a = config_.admittance;
+      a.k_a_N_per_m = spring_level_stiffness(config_.spring, i);
+      spring_steps_.push_back(discretise(a, dt_s_));
+    }
+    spring_level_ = 0;
+    k_a_ = spring_level_stiffness(config_.spring, 0);
+  }
+}
+
+bool ControlCycle::at_end() const {
+  if (!config_.feed.enabled) return index_ >= path_->size();
+  return progress_ > static_cast<double>(path_->size() - 1) + 1e-9;
+}
+
+PathSample ControlCycle::sample_at(double progress) const {
+  const size_t n = path_->size();
+  const size_t i = std::min(n - 1, static_cast<size_t>(std::floor(progress)));
+  const double f = progress - static_cast<double>(i);
+  PathSample s = (*path_)[i];
+  if (f > 0.0 && i + 1 < n) {
+    const PathSample& b = (*path_)[i + 1];
+    s.p = (1.0 - f) * s.p + f * b.p;
+    s.u_n = ((1.0 - f) * s.u_n + f * b.u_n).normalized();
+    s.s_mm = (1.0 - f) * s.s_mm + f * b.s_mm;
+  }
+  s.t_s = path_->front().t_s + static_cast<double>(follow_cycles_) * dt_s_;
+  return s;
 }
 
 Vec2 ControlCycle::to_table(const Vec2& p) const {
@@ -65,7 +98,8 @@ void ControlCycle::ingest(int64_t now_ns) {
   const Vec2 tool_part = have_feedback_ ? to_part(feedback_.position_mm.head<2>()) : command_point_;
 
   if (mode == CycleMode::FollowPath) {
-    adm_ = admittance_step(adm_, adm_step_, config_.force_desired_N, f_n, gamma_, a_dot_cor_);
+    const AdmittanceDiscretisation& d = spring_steps_.empty() ? adm_step_ : spring_steps_[spring_level_];
+    adm_ = admittance_step(adm_, d, config_.force_desired_N, f_n, gamma_, a_dot_cor_);
     if (ch_.observations) {
       ObservationSample o;
       o.t_s = current_.t_s;
@@ -96,7 +130,9 @@ void ControlCycle::ingest(int64_t now_ns) {
   r.gamma_a = gamma_;
   r.sigma_a_mm = sigma_a_;
   r.correction_mm = correction_mm_;
-  r.path_index = index_ > 0 ? index_ - 1 : 0;
+  r.path_index = config_.feed.enabled ? commanded_index_ : (index_ > 0 ? index_ - 1 : 0);
+  r.feed_scale = feed_scale_;
+  r.k_a_N_per_m = k_a_;
   r.estimate_updates = estimate_updates_;
   r.mode = mode;
   r.fault = verdict_.fault;
@@ -105,7 +141,7 @@ void ControlCycle::ingest(int64_t now_ns) {
   r.lead_in = current_.lead_in;
   if (ch_.records) ch_.records->push(r);
 
-  if (mode == CycleMode::FollowPath && index_ >= path_->size()) finished_.store(true, std::memory_order_release);
+  if (mode == CycleMode::FollowPath && at_end()) finished_.store(true, std::memory_order_release);
 
   if (ch_.telemetry) {
     TelemetrySnapshot& t = ch_.telemetry->back();
@@ -176,13 +212,23 @@ void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
   }
 
   CycleMode mode = mode_.load(std::memory_order_relaxed);
-  if (mode == CycleMode::FollowPath && index_ >= path_->size()) mode = CycleMode::Hold;  // the end: stay
+  if (mode == CycleMode::FollowPath && at_end()) mode = CycleMode::Hold;  // the end: stay
   double correction_request = correction_mm_;
   Vec2 axis = command_normal_;
   Vec2 point = command_point_;
   PathSample sample = current_;
   if (mode == CycleMode::FollowPath) {
-    sample = (*path_)[index_];
+    if (config_.feed.enabled) {
+      // issue 12: feed modulation from the last cycle's sigma_a, the corner ahead and the force.
+      FeedModulationInputs in;
+      in.sigma_a_mm = config_.sram ? sigma_a_ : 0.0;
+      in.corner_factor = corner_[std::min(index_, corner_.size() - 1)];
+      in.force_error_N = current_.lead_in ? 0.0 : force_lp_N_ - config_.force_desired_N;
+      feed_scale_ = feed_step(config_.feed, feed_scale_, feed_target(config_.feed, in), dt_s_);
+      sample = sample_at(progress_);
+    } else {
+      sample = (*path_)[index_];
+    }
     if (config_.sram) {
       rho_path_ += rho_dot_ * dt_s_;
       const CorrectedPath corrected = correct_path(rho_path_, sample.p, sample.u_n);
@@ -192,6 +238,11 @@ void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
       a_dot_cor_ = grad_a.dot(rho_dot_);  // Eq. 12
       sigma_a_ = std::sqrt(std::max(0.0, admittance_variance(grad_a, P_)));
       gamma_ = admittance_gain(sigma_a_, config_.gain);
+      if (!spring_steps_.empty()) {
+        // issue 12: virtual-spring modulation, used by the next ingest's admittance step.
+        spring_level_ = spring_level(config_.spring, spring_stiffness(config_.spring, sigma_a_));
+        k_a_ = spring_level_stiffness(config_.spring, spring_level_);
+      }
     } else {
       point = sample.p;
       axis = sample.u_n;
@@ -230,6 +281,8 @@ void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
         rho_dot_.setZero();
         a_dot_cor_ = 0.0;
         gamma_ = 1.0;
+        spring_level_ = 0;
+        k_a_ = spring_steps_.empty() ? config_.admittance.k_a_N_per_m : spring_level_stiffness(config_.spring, 0);
       }
       if (verdict_.correction_clamped && correction_request > verdict_.correction_limit_mm) {
         const Vec2 d = point - sample.p;
@@ -256,7 +309,14 @@ void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
     const Vec2 tool = point + adm_.a_mm * axis;
     command_pose_.position_mm = Eigen::Vector3d(0, 0, config_.tool_z_mm);
     command_pose_.position_mm.head<2>() = to_table(tool);
-    ++index_;
+    if (config_.feed.enabled) {
+      commanded_index_ = std::min(path_->size() - 1, static_cast<size_t>(std::floor(progress_)));
+      progress_ += feed_scale_;
+      ++follow_cycles_;
+      index_ = at_end() ? path_->size() : static_cast<size_t>(std::floor(progress_));
+    } else {
+      ++index_;
+    }
   } else if (mode == CycleMode::Retract && retracted_mm_ < config_.retract_distance_mm) {
     const double step = std::min(config_.retract_speed_mm_per_s * dt_s_, config_.retract_distance_mm - retracted_mm_);
     retracted_mm_ += step;

@@ -33,6 +33,8 @@
 #include "control/admittance.hpp"
 #include "control/admittance_gain.hpp"
 #include "control/devices/robot.hpp"
+#include "control/feed_modulation.hpp"
+#include "control/spring_modulation.hpp"
 #include "control/path_planner.hpp"
 #include "control/runtime/estimate_snapshot.hpp"
 #include "control/runtime/latest_value.hpp"
@@ -63,6 +65,12 @@ struct ControlCycleConfig {
   double contact_threshold_N = 1.0;    // low-passed normal force above this = in contact
   double contact_filter_hz = 10.0;     // first-order low-pass for the supervisor's contact flag
   double retract_distance_mm = 5.0, retract_speed_mm_per_s = 20.0;
+  // issue 12: process control (SRAM-D style, control/feed_modulation.hpp, spring_modulation.hpp),
+  // off by default. Feed modulation walks the path by feed_scale samples per cycle (interpolated
+  // between the planned samples; a sample's t_s is then the job time of its command); spring
+  // modulation (SRAM runs only) steps the admittance with k_a from sigma_a.
+  FeedModulationConfig feed;
+  SpringModulationConfig spring;
 };
 
 /// Where the cycle's outputs go. Any pointer may be null (nothing is sent there).
@@ -124,6 +132,9 @@ class ControlCycle {
   uint64_t stale_force_reads() const { return stale_force_; }
   uint64_t stale_pose_reads() const { return stale_pose_; }
   const ControlCycleConfig& config() const { return config_; }
+  /// issue 12: the feed scale and admittance spring of the last command.
+  double feed_scale() const { return feed_scale_; }
+  double spring_N_per_m() const { return k_a_; }
 
  private:
   Vec2 to_table(const Vec2& p_part) const;
@@ -171,6 +182,17 @@ class ControlCycle {
   bool estimate_consistent_ = true;
   Vec4 sigma_estimate_ = Vec4::Zero();  // honest 1-sigma of the newest estimate (telemetry)
   double loss_rate_per_s_ = 0;
+  // issue 12: process control (preallocated in the constructor)
+  PathSample sample_at(double progress) const;
+  bool at_end() const;
+  double progress_ = 0.0;                 // fractional path index of the next command (feed modulation)
+  double feed_scale_ = 1.0;
+  size_t commanded_index_ = 0;            // planned sample at or before the last command
+  uint64_t follow_cycles_ = 0;            // FollowPath commands so far
+  std::vector<double> corner_;            // s_corner per path sample
+  std::vector<AdmittanceDiscretisation> spring_steps_;  // one per spring level
+  int spring_level_ = 0;
+  double k_a_ = 0.0;
 };
 
 }  // namespace sram

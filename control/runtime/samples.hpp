@@ -55,6 +55,8 @@ struct RecordRow {
   FaultCode fault = FaultCode::None;    // supervisor's verdict of this cycle
   bool correction_clamped = false, correction_frozen = false;
   bool lead_in = false;
+  double feed_scale = 1.0;      // issue 12: feed / nominal feed (modulation.feed)
+  double k_a_N_per_m = 0.0;     // issue 12: the admittance spring in use (modulation.spring)
 };
 
 }  // namespace sram

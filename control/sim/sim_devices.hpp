@@ -24,6 +24,10 @@ struct SimRobotConfig {
   double repeatability_mm = 0.0;      // std of where the tool really is around the command
   double position_noise_mm = 0.1;     // std of the reported position per axis
   unsigned noise_seed = 1;            // seeds the two generators as the old simulator did
+  // issue 12: simulator. A first-order tracking lag after the delay: the tool moves towards the
+  // (delayed) command by 1 - exp(-cycle_s / tau) of the way each step (0: at once).
+  double tracking_tau_s = 0.0;
+  double cycle_s = 1e-3;
 };
 
 class SimRobot : public Robot {
@@ -43,6 +47,7 @@ class SimRobot : public Robot {
   std::vector<RobotPose> pending_;   // ring of lag_cycles + 1 commands
   size_t head_ = 0;
   RobotPose command_, actual_, feedback_;
+  Eigen::Vector3d tracked_mm_ = Eigen::Vector3d::Zero();  // issue 12: the lagged position
   bool fresh_ = false;
   RobotCounters counters_;
   std::mt19937_64 robot_rng_, sensor_rng_;
@@ -79,6 +84,10 @@ struct SimCellConfig {
   /// true: the physics' time is the commanded path sample's t_s (lock-step: independent of the
   /// clock's origin, as the old simulator); false: the runner's clock now_ns.
   bool physics_on_path_time = true;
+  // issue 12: simulator. Robot compliance: a spring of this stiffness between where the robot
+  // holds the tool (what it reports) and where the tool is; the contact force of the last step
+  // deflects the tool by F / k (0: rigid).
+  double robot_stiffness_N_per_m = 0.0;
 };
 
 /// World + robot + force sensor, stepped by the runner. t_s for the physics is the job time of
@@ -99,6 +108,10 @@ class SimCell : public DeviceStepper {
   SimForceSensor sensor_;
   Vec2 last_tool_ = Vec2::Zero();
   bool have_last_ = false;
+  Eigen::Vector3d deflection_mm_ = Eigen::Vector3d::Zero();  // issue 12: robot compliance
+ public:
+  /// Where the tool really is: the robot's actual position plus the compliance deflection.
+  Eigen::Vector3d tool_mm() const { return robot_.actual_mm() + deflection_mm_; }
 };
 
 }  // namespace sram
