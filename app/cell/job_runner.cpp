@@ -16,6 +16,7 @@
 #include "control/innovation_consistency.hpp"
 #include "control/runtime/job_runtime.hpp"
 #include "registration/error.hpp"
+#include "vision/devices/camera_stream.hpp"
 #include "vision/locate.hpp"
 
 namespace sram::app {
@@ -50,6 +51,18 @@ struct JobRunner::Impl {
   // The run.
   CellDevices devices;
   bool devices_open = false;
+  // The camera's grab thread (options.camera_stream_hz > 0); shared so that newest_frame() can
+  // read it without the runner's lock while load_job replaces it. Reset before `devices`.
+  std::shared_ptr<CameraStream> camera_stream;
+  mutable std::mutex stream_mu;   // guards the camera_stream pointer only
+  void set_stream(std::shared_ptr<CameraStream> s) {
+    std::lock_guard<std::mutex> l(stream_mu);
+    camera_stream = std::move(s);
+  }
+  std::shared_ptr<CameraStream> stream() const {
+    std::lock_guard<std::mutex> l(stream_mu);
+    return camera_stream;
+  }
   std::unique_ptr<JobRecording> recording;
   std::unique_ptr<SafetySupervisor> supervisor;
   std::unique_ptr<InnovationConsistency> consistency;
@@ -140,6 +153,8 @@ void JobRunner::Impl::connect_devices(std::unique_lock<std::mutex>& lock) {
   if (!error.empty()) throw InputError(error);
   devices = std::move(d);
   devices_open = true;
+  if (options.camera_stream_hz > 0 && devices.camera)
+    set_stream(std::make_shared<CameraStream>(*devices.camera, options.camera_stream_hz));
 }
 
 void JobRunner::Impl::build_runtime() {
@@ -158,6 +173,7 @@ void JobRunner::Impl::build_runtime() {
   ro.clock = RuntimeClock::Realtime;
   ro.realtime.fifo_priority = options.fifo_priority;
   ro.realtime.stop_when_finished = true;
+  ro.realtime.spin_us = devices.loop_spin_us;
   ro.stepper = devices.stepper;
   runtime = std::make_unique<JobRuntime>(spec, *devices.robot, *devices.force_sensor, recording.get(), ro);
   runtime->set_supervisor(supervisor.get());
@@ -375,6 +391,7 @@ JobRunner::~JobRunner() {
   }
   impl_->thread.join();
   if (impl_->runtime) impl_->runtime->stop();
+  impl_->set_stream(nullptr);  // joins the grab thread (a reader's copy keeps it until it is done)
 }
 
 void JobRunner::load_job(const std::string& job_yaml, const std::vector<std::string>& overrides) {
@@ -389,6 +406,13 @@ void JobRunner::load_job(const std::string& job_yaml, const std::vector<std::str
   auto setup = std::make_unique<SimulationSetup>(prepare_simulation(job, part));
   impl_->runtime.reset();
   impl_->recording.reset();
+  // The stream first (it grabs from the camera being closed). A reader still holding it keeps the
+  // thread alive: wait until it lets go, so the camera outlives its last grab.
+  {
+    std::weak_ptr<CameraStream> w = impl_->stream();
+    impl_->set_stream(nullptr);
+    while (!w.expired()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   impl_->devices = CellDevices{};
   impl_->devices_open = false;
   impl_->setup = std::move(setup);
@@ -426,11 +450,19 @@ LocateReport JobRunner::locate() {
   try {
     int64_t stamp = 0;
     std::string error;
+    const std::shared_ptr<CameraStream> stream = impl_->stream();
+    bool grabbed = false;
     if (!camera) {
       rep.error = "camera: the cell has no camera";
-    } else if (!camera->grab(image, stamp, error, 2000)) {
-      rep.error = error;
+    } else if (stream) {  // the stream owns the camera: a frame grabbed after this call
+      const uint64_t seq = stream->stats().frames;
+      grabbed = stream->wait_newer(seq, image, 3.0, &error);
+      if (!grabbed) rep.error = error;
     } else {
+      grabbed = camera->grab(image, stamp, error, 2000);
+      if (!grabbed) rep.error = error;
+    }
+    if (grabbed) {
       const LocateResult r = locate_part(image, part, cam);
       rep.pose_table = r.pose;
       rep.P_table = r.P;
@@ -454,6 +486,97 @@ LocateReport JobRunner::locate() {
   impl_->have_located = true;
   impl_->frame = image;
   return rep;
+}
+
+namespace {
+struct ForceMean {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sigma = Eigen::Vector3d::Zero();
+  int n = 0;
+};
+// Polls the sensor for duration_s (it never blocks) and averages what arrives.
+ForceMean average_force(ForceSensor& sensor, double duration_s) {
+  ForceMean m;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  const auto end = Clock::now() + std::chrono::duration<double>(duration_s);
+  ForceSample s;
+  while (Clock::now() < end) {
+    while (sensor.read(s)) {
+      sum += s.force_N;
+      sum2 += s.force_N.cwiseProduct(s.force_N);
+      ++m.n;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  if (m.n > 0) {
+    m.mean = sum / m.n;
+    m.sigma = (sum2 / m.n - m.mean.cwiseProduct(m.mean)).cwiseMax(0.0).cwiseSqrt();
+  }
+  return m;
+}
+}  // namespace
+
+TareReport JobRunner::tare(double average_s, double settle_s) {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  TareReport rep;
+  if (!impl_->setup) rep.error = "tare: no job loaded (the cell's devices open for a job)";
+  else if (impl_->running || impl_->busy) rep.error = "tare: not while a job runs";
+  if (!rep.error.empty()) return rep;
+  try {
+    impl_->connect_devices(lock);
+  } catch (const std::exception& e) {
+    rep.error = e.what();
+    return rep;
+  }
+  ForceSensor* sensor = impl_->devices.force_sensor.get();
+  const bool stepped = impl_->devices.stepper != nullptr;
+  if (!sensor) {
+    rep.error = "tare: the cell has no force sensor";
+    return rep;
+  }
+  rep.device = sensor->name();
+  impl_->busy = true;
+  lock.unlock();
+  try {
+    if (stepped) {
+      // In-process twins only produce samples while the loop steps them: the bias is their last one.
+      sensor->tare();
+      rep.ok = true;
+    } else {
+      const ForceMean before = average_force(*sensor, average_s);
+      if (before.n == 0) {
+        rep.error = "tare: " + rep.device + " sent no sample in " + std::to_string(average_s) + " s";
+      } else {
+        sensor->tare();
+        average_force(*sensor, settle_s);  // samples in flight still carry the old bias
+        const ForceMean after = average_force(*sensor, average_s);
+        rep.bias_N = before.mean;
+        rep.sigma_N = before.sigma;
+        rep.samples_before = before.n;
+        rep.residual_N = after.mean;
+        rep.samples_after = after.n;
+        rep.ok = after.n > 0;
+        if (!rep.ok) rep.error = "tare: " + rep.device + " sent no sample after the bias command";
+      }
+    }
+  } catch (const std::exception& e) {
+    rep.error = e.what();
+  }
+  lock.lock();
+  impl_->busy = false;
+  return rep;
+}
+
+void JobRunner::open_devices() {
+  std::unique_lock<std::mutex> lock(impl_->mu);
+  if (!impl_->setup) throw InputError("open devices: no job loaded");
+  if (impl_->running || impl_->busy) return;  // a running job has them open
+  impl_->connect_devices(lock);
+}
+
+bool JobRunner::newest_frame(uint64_t after_seq, cv::Mat& image, uint64_t& seq) const {
+  const std::shared_ptr<CameraStream> stream = impl_->stream();
+  int64_t stamp = 0;
+  return stream && stream->newest(after_seq, image, stamp, seq);
 }
 
 bool JobRunner::accept_seed(std::string* reason) {
