@@ -33,6 +33,8 @@
 #include "control/admittance.hpp"
 #include "control/admittance_gain.hpp"
 #include "control/devices/robot.hpp"
+#include "control/feed_modulation.hpp"
+#include "control/spring_modulation.hpp"
 #include "control/path_planner.hpp"
 #include "control/runtime/estimate_snapshot.hpp"
 #include "control/runtime/latest_value.hpp"
@@ -68,6 +70,12 @@ struct ControlCycleConfig {
   // back, for at most this long. Without it every unhold of a tool off the edge was a contact_lost
   // hold 200 ms later, unhold after unhold.
   double reacquire_timeout_s = 2.0;
+  // issue 12: process control (SRAM-D style, control/feed_modulation.hpp, spring_modulation.hpp),
+  // off by default. Feed modulation walks the path by feed_scale samples per cycle (interpolated
+  // between the planned samples; a sample's t_s is then the job time of its command); spring
+  // modulation (SRAM runs only) steps the admittance with k_a from sigma_a.
+  FeedModulationConfig feed;
+  SpringModulationConfig spring;
 };
 
 /// Where the cycle's outputs go. Any pointer may be null (nothing is sent there).
@@ -130,6 +138,9 @@ class ControlCycle {
   uint64_t stale_force_reads() const { return stale_force_.load(std::memory_order_relaxed); }
   uint64_t stale_pose_reads() const { return stale_pose_.load(std::memory_order_relaxed); }
   const ControlCycleConfig& config() const { return config_; }
+  /// issue 12: the feed scale and admittance spring of the last command.
+  double feed_scale() const { return feed_scale_; }
+  double spring_N_per_m() const { return k_a_; }
 
  private:
   Vec2 to_table(const Vec2& p_part) const;
@@ -179,6 +190,17 @@ class ControlCycle {
   Vec4 sigma_estimate_ = Vec4::Zero();  // honest 1-sigma of the newest estimate (telemetry)
   double loss_rate_per_s_ = 0;
   double reacquire_left_s_ = 0;    // > 0: resumed, contact not yet back (see reacquire_timeout_s)
+  // issue 12: process control (preallocated in the constructor)
+  PathSample sample_at(double progress) const;
+  bool at_end() const;
+  double progress_ = 0.0;                 // fractional path index of the next command (feed modulation)
+  double feed_scale_ = 1.0;
+  size_t commanded_index_ = 0;            // planned sample at or before the last command
+  uint64_t follow_cycles_ = 0;            // FollowPath commands so far
+  std::vector<double> corner_;            // s_corner per path sample
+  std::vector<AdmittanceDiscretisation> spring_steps_;  // one per spring level
+  int spring_level_ = 0;
+  double k_a_ = 0.0;
 };
 
 }  // namespace sram
