@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <cmath>
 #include <utility>
 
 #include "registration/error.hpp"
@@ -24,6 +25,12 @@ Mat4 inverse_spd(const Mat4& m) {
 
 }  // namespace
 
+double wear_sigma_from_rate(double wear_mm_per_m, double information_per_m) {
+  const double w = std::abs(wear_mm_per_m);
+  if (!(w > 0.0) || !(information_per_m > 0.0) || !std::isfinite(w) || !std::isfinite(information_per_m)) return 0.0;
+  return std::sqrt(8.0 * std::cbrt(w * w * w * w / information_per_m));
+}
+
 BoundedRegistration::BoundedRegistration(std::shared_ptr<const CadModel> model, RegistrationConfig config,
                                          BoundedConfig bounded)
     : model_(std::move(model)), config_(std::move(config)), bounded_(bounded) {
@@ -36,6 +43,32 @@ BoundedRegistration::BoundedRegistration(std::shared_ptr<const CadModel> model, 
   S_inv_ = 0.5 * (S_inv_ + S_inv_.transpose());
   A_ = P0_inv_;
   b_ = P0_inv_ * config_.rho0;
+  if (!(bounded_.wear_sigma_mm_per_sqrt_m >= 0.0) || !std::isfinite(bounded_.wear_sigma_mm_per_sqrt_m))
+    throw InputError(located("bounded registration config", 0, "wear sigma must be >= 0 mm/sqrt(m)"));
+  wear_ = bounded_.wear_sigma_mm_per_sqrt_m > 0.0;
+  I_prior_ = P0_inv_;
+}
+
+void BoundedRegistration::advance(double ds_mm) {
+  if (!wear_ || !(ds_mm > 0.0) || !std::isfinite(ds_mm)) return;
+  pending_mm_ += ds_mm;
+}
+
+void BoundedRegistration::predict_wear() {
+  if (!wear_ || !(pending_mm_ > 0.0)) return;
+  const double sigma = bounded_.wear_sigma_mm_per_sqrt_m;
+  const double q = sigma * sigma * pending_mm_ / 1000.0;  // mm^2 over pending_mm_ of edge
+  machined_mm_ += pending_mm_;
+  pending_mm_ = 0.0;
+  const Vec4 m = prior_mean();
+  Mat4 Sigma = inverse_spd(A_);
+  Sigma(kDr, kDr) += q;
+  A_ = inverse_spd(Sigma);
+  b_ = A_ * m;
+  Mat4 SigmaI = inverse_spd(I_prior_);
+  SigmaI(kDr, kDr) += q;
+  I_prior_ = inverse_spd(SigmaI);
+  window_->set_prior(m, Sigma);
 }
 
 void BoundedRegistration::add(const Observation& obs) { window_->add(obs); }
@@ -63,6 +96,7 @@ void BoundedRegistration::fold() {
   A_ = symmetric(A_ + H_k);
   b_ += H_k * rho_k - ne.gradient;
   I_folded_ += symmetric(ne.information);
+  if (wear_) I_prior_ = symmetric(I_prior_ + ne.information);
   B_folded_ += ne.gradient_by_compliance;
   folded_ += n;
 
@@ -77,11 +111,13 @@ void BoundedRegistration::fold() {
 }
 
 UpdateReport BoundedRegistration::update() {
+  predict_wear();
   while (window_->size() >= bounded_.window + bounded_.fold_chunk) fold();
   return window_->update();
 }
 
 SolveReport BoundedRegistration::solve(int max_iterations, double tolerance) {
+  predict_wear();
   while (window_->size() >= bounded_.window + bounded_.fold_chunk) fold();
   return window_->solve(max_iterations, tolerance);
 }
@@ -90,6 +126,9 @@ NormalEquations BoundedRegistration::window_equations() const { return window_->
 
 Covariance BoundedRegistration::covariance_parts() const {
   const NormalEquations w = window_equations();
+  if (wear_)
+    return covariance_eq17(symmetric(A_ + w.hessian), symmetric(I_prior_ + w.information),
+                           B_folded_ + w.gradient_by_compliance);
   return covariance_eq17(symmetric(A_ + w.hessian), symmetric(P0_inv_ + I_folded_ + w.information),
                          B_folded_ + w.gradient_by_compliance);
 }

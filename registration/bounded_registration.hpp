@@ -20,6 +20,33 @@
 //   H = P0^-1 + sum_k H_k + H_window(rho),  I = P0^-1 + sum_k I_k + I_window(rho),  P = H^-1 I H^-1,
 // and the stiffness consider term uses B = sum_k B_k + B_window (cost.hpp's gradient_by_compliance).
 //
+// Tool wear as a slowly varying state (issue 12). The tool radius shrinks as it machines, so dr is
+// not a constant but a random walk in machined length s (mm):
+//   dr(s + ds) = dr(s) + w,  w ~ N(0, q ds),  q = sigma_wear^2 / 1000  (sigma_wear in mm/sqrt(m)),
+// the pose (dx, dy, theta) constant. The folded prior is the posterior of rho at the time it was
+// formed, N(m, A^-1); the state it must describe is rho NOW. Carrying it forward over ds is the
+// Kalman prediction of that random walk:
+//   Sigma := A^-1 + Q,  Q = diag(0, 0, 0, q ds),   A := Sigma^-1,   m unchanged (zero-mean walk),
+//   b := A m,
+// i.e. old information about dr is forgotten at the rate the tool can change, and with it what
+// dr's correlation with the pose carried; the pose information itself is kept (Q has no pose part
+// and the update is exact for a Gaussian). Before the first fold the same prediction applies to
+// the original prior P0 (a prior on the radius at the start of the job). The Gauss-Newton side of
+// the sandwich covariance, I_prior = P0^-1 + sum_k I_k, is predicted the same way (exact when the
+// folded chunks' full and Gauss-Newton Hessians agree, as they do once residuals are small).
+// The window's own observations are treated as observing the current dr: that neglects the wear
+// over the window, w_rate * window length (0.0033 mm on 400 mm at 0.0083 mm/m: 0.1 mm in a
+// 10-minute job), against a steady-state sigma_dr of (q / i)^(1/4) (i = information about dr per
+// mm of edge); keep the window short against sigma_dr / w_rate.
+// Steady state (Kalman-Bucy for a scalar random walk observed at information rate i per mm):
+// P_dr = sqrt(q / i); a real wear drift of w_rate mm/mm is followed with a lag w_rate / sqrt(q i).
+// The lag stays below P_dr^(1/2) (NEES consistent) when q >= (w_rate^4 / i)^(1/3); the app derives
+// sigma_wear from tool.wear_mm_per_m with a factor 8 on that bound (lag 0.21 sigma of the
+// prediction alone; the window adds w_rate * its mean age), see README. Measured on synthetic
+// contacts (test_registration BoundedWear.*): factor 4 left mean NEES(dr) 1.41, factor 8 1.11.
+// sigma_wear = 0: no prediction is ever made and results are bit-identical to the estimator
+// without wear.
+//
 // Cost: an update touches at most window + fold_chunk observations; a fold additionally rebuilds
 // the window (one full closest-point search per kept observation). Memory: window + fold_chunk
 // observations and a few 4x4 matrices, whatever the length of the job. Units as Registration.
@@ -40,7 +67,14 @@ struct BoundedConfig {
   size_t window = 500;
   /// How many of the oldest observations are folded at once, when window + fold_chunk are held.
   size_t fold_chunk = 250;
+  /// Random-walk intensity of dr per machined length, mm / sqrt(m) (0: dr constant, the paper).
+  double wear_sigma_mm_per_sqrt_m = 0.0;
 };
+
+/// sigma_wear (mm/sqrt(m)) for a tool that wears at wear_mm_per_m (>= 0) while the data give
+/// information_per_m (1/mm^2 per m of edge: observations per m / sigma_n^2) about dr:
+/// q = 8 (w^4 / i)^(1/3) (the header's consistency bound times 8), sigma = sqrt(q). 0 for no wear.
+double wear_sigma_from_rate(double wear_mm_per_m, double information_per_m);
 
 class BoundedRegistration {
  public:
@@ -49,6 +83,12 @@ class BoundedRegistration {
                       BoundedConfig bounded = {});
 
   void add(const Observation& obs);
+  /// The tool machined ds_mm more (>= 0) since the last call: the wear prediction of dr is applied
+  /// at the next update() or solve(). No-op when wear_sigma_mm_per_sqrt_m is 0.
+  void advance(double ds_mm);
+  /// Machined length seen, mm (the prediction for the part not yet applied is made by the next
+  /// update() or solve(); covariance() describes rho as of the last update).
+  double machined_mm() const { return machined_mm_ + pending_mm_; }
   /// Folds the oldest fold_chunk observations while the window is full, then one safeguarded
   /// Newton step on window + folded prior (as Registration::update()).
   UpdateReport update();
@@ -72,6 +112,8 @@ class BoundedRegistration {
 
  private:
   void fold();
+  // Applies the wear prediction for pending_mm_ (the header's Kalman prediction).
+  void predict_wear();
   // Window terms (no prior) at the window's rho, with its current correspondences.
   NormalEquations window_equations() const;
   Covariance covariance_parts() const;
@@ -87,6 +129,10 @@ class BoundedRegistration {
   Vec4 B_folded_ = Vec4::Zero();  // sum_k B_k (stiffness sensitivity)
   size_t folded_ = 0;
   std::unique_ptr<Registration> window_;
+  // Wear (only used when bounded_.wear_sigma_mm_per_sqrt_m > 0).
+  bool wear_ = false;
+  Mat4 I_prior_ = Mat4::Zero();   // P0^-1 + sum_k I_k, predicted with the wear
+  double pending_mm_ = 0.0, machined_mm_ = 0.0;
 };
 
 }  // namespace sram

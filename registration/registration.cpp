@@ -63,6 +63,16 @@ Registration::Registration(std::shared_ptr<const CadModel> model, RegistrationCo
   rho_ = config_.rho0;
 }
 
+void Registration::set_prior(const Vec4& rho0, const Mat4& P0) {
+  if (!rho0.allFinite()) throw InputError(located(kWhere, 0, "rho0 is not finite"));
+  if (!positive_definite(P0)) throw InputError(located(kWhere, 0, "P0 is not positive definite"));
+  config_.rho0 = rho0;
+  config_.P0 = P0;
+  P0_inv_ = config_.P0.inverse();
+  P0_inv_ = 0.5 * (P0_inv_ + P0_inv_.transpose());
+  cache_.valid = false;  // the cached sums start with the prior
+}
+
 void Registration::add(const Observation& obs) {
   const std::string where = "observation " + std::to_string(observations_.size() + 1);
   if (!obs.p_t.allFinite() || !obs.u_n.allFinite() || !std::isfinite(obs.force_N))
@@ -215,7 +225,7 @@ UpdateReport Registration::update() {
   report.cost = ne.cost;
   if (!std::isfinite(ne.cost) || !ne.gradient.allFinite() || !ne.hessian.allFinite() ||
       !ne.information.allFinite()) {
-    report.accepted = false;  // cannot happen with finite inputs; never step on garbage
+    report.accepted = false; report.step_fraction = 0.0;  // cannot happen with finite inputs; never step on garbage
     report.full_hessian = false;
     return report;
   }
@@ -231,13 +241,14 @@ UpdateReport Registration::update() {
     step = -llt.solve(ne.gradient);
   }
   if (!step.allFinite()) {
-    report.accepted = false;
+    report.accepted = false; report.step_fraction = 0.0;
     return report;
   }
   report.predicted_decrease = -0.5 * ne.gradient.dot(step);
   // Already at the minimum to round-off: nothing to gain, skip the line search.
   const double roundoff = 1e-13 * (1.0 + std::abs(ne.cost));
   if (report.predicted_decrease <= roundoff) return report;
+  const double newton_norm = step.norm();
   step = limited(step, config_.max_step_mm, config_.max_step_rad);
 
   // Backtracking: halve the step until L (with re-matched correspondences) does not increase
@@ -256,6 +267,7 @@ UpdateReport Registration::update() {
       cache_.valid = false;
       report.cost = L;
       report.step = step;
+      report.step_fraction = newton_norm > 0.0 ? step.norm() / newton_norm : 1.0;
       report.halvings = h;
       report.accepted = true;
       return report;
@@ -264,6 +276,7 @@ UpdateReport Registration::update() {
   }
   report.halvings = config_.max_halvings;
   report.accepted = false;
+  report.step_fraction = 0.0;
   return report;
 }
 

@@ -44,6 +44,10 @@ struct UpdateReport {
   int halvings = 0;           // step halvings needed to decrease L
   bool accepted = true;       // false: no step decreased L, rho kept
   double predicted_decrease = 0.0;  // 1/2 g' H^-1 g of the (unlimited) Newton step
+  /// Fraction of the Newton step taken (step limit and halvings; 1: all of it, 0: none), so
+  /// that (1 - f)^2 * 2 predicted_decrease is how far, in sigmas squared, rho still is from the
+  /// optimum the Newton step pointed at (innovation_gate.hpp arms on it).
+  double step_fraction = 1.0;
 };
 
 struct SolveReport {
@@ -64,6 +68,9 @@ class Registration {
 
   const Vec4& rho() const { return rho_; }
   void set_rho(const Vec4& rho) { rho_ = rho; }
+  /// Replaces the prior of Eq. 7 (rho0, P0); the estimate is kept. Throws InputError if P0 is not
+  /// positive definite or rho0 not finite. (The bounded estimator's wear prediction uses it.)
+  void set_prior(const Vec4& rho0, const Mat4& P0);
   /// Eq. 17 at the current rho with the full Hessian (mm^2, rad^2). If the full Hessian is not
   /// positive definite the Gauss-Newton one is used (P = (P0^-1 + sum J'S^-1J)^-1) and
   /// *full_hessian is set false.

@@ -1,0 +1,329 @@
+// Issue 12, estimator half: innovation gate, tool wear as a random-walk state of the bounded
+// estimator, and the model-mismatch detector, on synthetic contacts with a known truth.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <memory>
+#include <cstdlib>
+#include <random>
+
+#include "registration/bounded_registration.hpp"
+#include "registration/error.hpp"
+#include "registration/innovation_gate.hpp"
+#include "registration/mismatch_detector.hpp"
+#include "tests/registration/synthetic_contact.hpp"
+
+namespace sram {
+namespace {
+
+// Contacts around the true part as synthetic_contact.hpp draws them, with two field effects:
+// the true tool radius drifting with the observation index (wear) and one primitive of the
+// true outline pushed outwards (an as-made feature oversize).
+struct FieldJob {
+  testing::SyntheticJob base;
+  double wear_total_mm = 0.0;   // true radius loss over n observations (linear)
+  int oversize_primitive = -1;
+  double oversize_mm = 0.0;
+};
+
+std::vector<Observation> field_observations(const Loop& nominal, const FieldJob& fj, size_t n,
+                                            std::vector<double>* dr_true = nullptr) {
+  const testing::SyntheticJob& job = fj.base;
+  const Loop truth = transformed(nominal, job.rho_true[kTheta], Vec2(job.rho_true[kDx], job.rho_true[kDy]));
+  std::vector<double> lengths;
+  double total = 0.0;
+  for (const Primitive& p : truth) {
+    lengths.push_back(length(p));
+    total += lengths.back();
+  }
+  std::mt19937_64 rng(job.seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<Observation> out;
+  for (size_t i = 0; i < n; ++i) {
+    double s = std::fmod(i * job.spacing_mm, total);
+    size_t k = 0;
+    while (k + 1 < truth.size() && s > lengths[k]) s -= lengths[k++];
+    const double u = std::clamp(s / lengths[k], 0.0, 1.0);
+    const Vec2 t = tangent_at(truth[k], u);
+    const Vec2 outward(t.y(), -t.x());
+    const Vec2 edge = point_at(truth[k], u) + (static_cast<int>(k) == fj.oversize_primitive ? fj.oversize_mm : 0.0) * outward;
+    const double dr = job.rho_true[kDr] - fj.wear_total_mm * static_cast<double>(i) / n;
+    if (dr_true) dr_true->push_back(dr);
+    const double f_true = job.force_N + job.force_ripple_N * std::sin(0.0137 * i);
+    const double deflection = 1000.0 * f_true / job.stiffness_true_N_per_m;
+    Observation o;
+    o.p_t = edge + (job.radius_nominal_mm + dr - deflection) * outward + job.position_noise_mm * Vec2(unit(rng), unit(rng));
+    o.u_n = -(Eigen::Rotation2Dd(-job.rho_true[kTheta]) * outward);
+    o.force_N = f_true + job.force_noise_N * unit(rng);
+    out.push_back(o);
+  }
+  return out;
+}
+
+// The estimator knows the stiffness exactly and S is the true noise, so that NEES isolates what
+// is tested (no stiffness consider term).
+RegistrationConfig exact_config(const testing::SyntheticJob& job) {
+  RegistrationConfig c;
+  c.tool.radius_mm = job.radius_nominal_mm;
+  c.tool.stiffness_N_per_m = job.stiffness_true_N_per_m;
+  c.stiffness_rel_sigma = 0.0;
+  c.P0 = Vec4(3 * 3, 3 * 3, std::pow(3 * M_PI / 180, 2), 2 * 2).asDiagonal();
+  c.S = Mat2::Identity() * job.position_noise_mm * job.position_noise_mm;
+  return c;
+}
+
+testing::SyntheticJob clean_job(unsigned seed) {
+  testing::SyntheticJob job;
+  job.position_noise_mm = 0.1;
+  job.force_noise_N = 0.05;
+  job.seed = seed;
+  return job;
+}
+
+// ---------------------------------------------------------------- gate
+
+TEST(InnovationGate, ThresholdsAreTheChiSquareQuantilesAndOffAdmitsEverything) {
+  InnovationGate off;
+  EXPECT_EQ(off.judge({1e6, 1, 100}, true), GateVerdict::NotTested);
+  InnovationGate gate({0.999, 3, 1.0});
+  EXPECT_NEAR(gate.threshold(1), 10.828, 1e-3);  // chi2(1) at 0.999
+  EXPECT_NEAR(gate.threshold(2), 13.816, 1e-3);
+  EXPECT_EQ(gate.judge({10.0, 1, 0.3}, true), GateVerdict::Passed);
+  EXPECT_EQ(gate.judge({11.0, 1, 0.3}, false), GateVerdict::NotTested);  // not armed
+  EXPECT_EQ(gate.judge({11.0, 1, 0.3}, true), GateVerdict::Rejected);
+  EXPECT_EQ(gate.judge({13.0, 2, 0.3}, true), GateVerdict::Passed);      // dof 2 threshold
+  EXPECT_EQ(gate.stats().consecutive, 0);
+  EXPECT_THROW(InnovationGate({1.0, 3, 1.0}), InputError);
+  EXPECT_THROW(InnovationGate({0.99, 0, 1.0}), InputError);
+}
+
+TEST(InnovationGate, ARunOfRejectionsIsReadmittedAfterMaxConsecutive) {
+  InnovationGate gate({0.999, 3, 1.0});
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(gate.judge({50, 1, 0.7}, true), GateVerdict::Rejected);
+  EXPECT_EQ(gate.judge({50, 1, 0.7}, true), GateVerdict::Readmitted);
+  EXPECT_EQ(gate.judge({50, 1, 0.7}, true), GateVerdict::Readmitted);
+  EXPECT_EQ(gate.judge({1, 1, 0.1}, true), GateVerdict::Passed);   // the run ends
+  EXPECT_EQ(gate.judge({50, 1, 0.7}, true), GateVerdict::Rejected);
+  EXPECT_EQ(gate.stats().rejected, 4u);
+  EXPECT_EQ(gate.stats().readmitted, 2u);
+  EXPECT_EQ(gate.stats().longest_run, 5);
+  EXPECT_NEAR(remaining_sigma2(0.25, 8.0), 0.75 * 0.75 * 16.0, 1e-12);
+  EXPECT_EQ(remaining_sigma2(1.0, 8.0), 0.0);
+}
+
+// Burrs: a gated bounded estimator (the innovation at the current estimate and its honest P,
+// as EstimatorCore does) against the ungated one on the same contacts with 0.5 mm spikes.
+TEST(InnovationGate, GatedEstimatorIgnoresBurrSpikes) {
+  const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
+  testing::SyntheticJob job = clean_job(3);
+  auto obs = field_observations(model->contour(), {job}, 1300);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u01(0, 1);
+  int burrs = 0;
+  for (size_t i = 0; i < obs.size(); ++i)
+    if (i % 50 < 5) {  // 10% of the edge, in 4 mm bursts, 0.3-0.5 mm outward (u_n points inwards)
+      obs[i].p_t -= (0.3 + 0.2 * u01(rng)) * obs[i].u_n;
+      ++burrs;
+    }
+  const RegistrationConfig rc = exact_config(job);
+  auto run = [&](bool gated, GateStats* stats) {
+    BoundedRegistration est(model, rc);
+    InnovationGate gate({gated ? 0.999 : 0.0, 25, 1.0});
+    Mat4 P = rc.P0;
+    double remaining = 1e9;
+    for (const Observation& o : obs) {
+      const Innovation inn = observation_innovation(*model, rc, est.rho(), P, o);
+      if (admitted(gate.judge(inn, remaining <= 1.0))) est.add(o);
+      const UpdateReport r = est.update();
+      remaining = remaining_sigma2(r.step_fraction, r.predicted_decrease);
+      P = est.honest_covariance();
+    }
+    est.solve();
+    if (stats) *stats = gate.stats();
+    return Vec4(est.rho() - job.rho_true);
+  };
+  GateStats st;
+  const Vec4 e_plain = run(false, nullptr), e_gated = run(true, &st);
+  std::printf("burrs %d: error plain [%.4f %.4f %.4f deg %.4f], gated [%.4f %.4f %.4f deg %.4f], rejected %llu readmitted %llu\n",
+              burrs, e_plain[0], e_plain[1], e_plain[2] * 180 / M_PI, e_plain[3], e_gated[0], e_gated[1],
+              e_gated[2] * 180 / M_PI, e_gated[3], (unsigned long long)st.rejected, (unsigned long long)st.readmitted);
+  EXPECT_GT(st.rejected, burrs / 3u);
+  EXPECT_LT(std::abs(e_gated[kDr]), 0.5 * std::abs(e_plain[kDr]));
+  EXPECT_LT(std::abs(e_gated[kDr]), 0.02);
+}
+
+// ---------------------------------------------------------------- wear
+
+struct WearRun {
+  double max_abs_error_after_lap = 0;
+  int points = 0, within_001 = 0;
+  std::vector<double> nees_samples;
+  double final_error = 0;
+};
+
+WearRun run_wear(unsigned seed, double sigma_wear, size_t n, double wear_total) {
+  const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
+  FieldJob fj{clean_job(seed), wear_total, -1, 0.0};
+  std::vector<double> dr_true;
+  const auto obs = field_observations(model->contour(), fj, n, &dr_true);
+  const double lap = perimeter(model->contour()) / fj.base.spacing_mm;
+  BoundedConfig bc;
+  bc.wear_sigma_mm_per_sqrt_m = sigma_wear;
+  BoundedRegistration est(model, exact_config(fj.base), bc);
+  WearRun out;
+  const size_t every = 5;
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0) est.advance((obs[i].p_t - obs[i - 1].p_t).norm());
+    est.add(obs[i]);
+    if ((i + 1) % every) continue;
+    est.update();
+    if (i < 1.2 * lap) continue;
+    const double e = est.rho()[kDr] - dr_true[i];
+    out.max_abs_error_after_lap = std::max(out.max_abs_error_after_lap, std::abs(e));
+    ++out.points;
+    out.within_001 += std::abs(e) <= 0.01;
+    if ((i + 1) % 3000 == 0) out.nees_samples.push_back(e * e / est.honest_covariance()(kDr, kDr));
+  }
+  out.final_error = est.rho()[kDr] - dr_true.back();
+  return out;
+}
+
+// 0.1 mm of wear over 12 m of edge (a 10-minute job at 20 mm/s, 15 000 contacts).
+TEST(BoundedWear, RandomWalkTracksALinearWearWithConsistentNees) {
+  const size_t n = 15000;
+  const double sigma = wear_sigma_from_rate(0.1 / 12.0, 1250.0 / 0.01);
+  EXPECT_NEAR(sigma, 0.0164, 0.0005);
+  double nees_sum = 0;
+  int nees_n = 0;
+  double worst = 0;
+  int points = 0, within = 0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const WearRun r = run_wear(seed, sigma, n, 0.1);
+    worst = std::max(worst, r.max_abs_error_after_lap);
+    points += r.points;
+    within += r.within_001;
+    for (double v : r.nees_samples) {
+      nees_sum += v;
+      ++nees_n;
+    }
+  }
+  const double mean_nees = nees_sum / nees_n;
+  std::printf("wear: sigma_wear %.4f mm/sqrt(m), after the first lap: |dr error| <= 0.01 mm at %.2f%% of %d updates, "
+              "worst %.4f mm; mean NEES(dr) %.2f over %d\n",
+              sigma, 100.0 * within / points, points, worst, mean_nees, nees_n);
+  // The information limit: sigma_dr is 0.0036 mm here (S = 0.1 mm, 1.25 contacts per mm), so the
+  // largest of ~14 000 correlated errors per run is a 4-5 sigma excursion; 0.01 mm is 2.8 sigma.
+  EXPECT_GT(static_cast<double>(within) / points, 0.95);
+  EXPECT_LT(worst, 0.02);
+  EXPECT_EQ(nees_n, 25);
+  EXPECT_GT(mean_nees, 0.49);  // chi-square(25)/25 95% interval: 0.52 .. 1.61
+  EXPECT_LT(mean_nees, 1.65);
+  // Without the random walk the estimate stops following once the data pile up.
+  const WearRun frozen = run_wear(1, 0.0, n, 0.1);
+  std::printf("wear without the random walk: final dr error %.4f mm\n", frozen.final_error);
+  EXPECT_GT(std::abs(frozen.final_error), 0.03);
+}
+
+TEST(BoundedWear, ZeroSigmaIsBitIdenticalAndNoWearIsUnbiased) {
+  const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
+  const testing::SyntheticJob job = clean_job(2);
+  const auto obs = field_observations(model->contour(), {job}, 1500);
+  BoundedRegistration a(model, exact_config(job)), b(model, exact_config(job));
+  for (size_t i = 0; i < obs.size(); ++i) {
+    a.add(obs[i]);
+    b.advance(0.8);  // ignored: no wear configured
+    b.add(obs[i]);
+    if (i % 10 == 9) {
+      a.update();
+      b.update();
+    }
+  }
+  EXPECT_EQ(a.rho(), b.rho());
+  EXPECT_EQ(a.honest_covariance(), b.honest_covariance());
+  BoundedConfig bad;
+  bad.wear_sigma_mm_per_sqrt_m = -1;
+  EXPECT_THROW(BoundedRegistration(model, exact_config(job), bad), InputError);
+  EXPECT_EQ(wear_sigma_from_rate(0.0, 1e5), 0.0);
+}
+
+// ---------------------------------------------------------------- mismatch
+
+TEST(MismatchDetector, CleanLapsRaiseNoAlarm) {
+  const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(180, 80, 10));
+  const size_t lap = static_cast<size_t>(perimeter(model->contour()) / 0.8);
+  int alarms = 0;
+  const int runs = 40;
+  for (int seed = 1; seed <= runs; ++seed) {
+    const testing::SyntheticJob job = clean_job(seed);
+    const auto obs = field_observations(model->contour(), {job}, lap);
+    Registration reg(model, exact_config(job));
+    for (const Observation& o : obs) reg.add(o);
+    reg.solve();
+    const MismatchReport r = detect_mismatch(*model, reg.config(), reg.rho(), obs);
+    EXPECT_GT(r.windows, 80);
+    EXPECT_NEAR(r.sigma_mm, 0.1, 0.03);
+    alarms += !r.stretches.empty();
+  }
+  std::printf("mismatch: %d alarms in %d clean laps (alpha 0.01)\n", alarms, runs);
+  EXPECT_LE(alarms, 2);  // expected <= 0.4; P(>= 3 | p = 0.01, 40) = 0.008
+}
+
+// The notch bottom of the cover (a concave half circle of 10 mm, 31 mm of edge) 0.1 mm oversize
+// (material into the notch). (A straight side between two parallel ones is a weak case: a side
+// 0.1 mm out and the opposite side 0.1 mm out differ only by dx = 0.1 mm, which the fillets alone
+// must tell apart; measured on the 180 x 80 rectangle, 1 of 3 seeds named the opposite side.)
+TEST(MismatchDetector, NamesAnOversizeFeatureAndTheRestStaysWithinThresholds) {
+  const auto model = std::make_shared<CadModel>(testing::cover_with_notch());
+  Loop named = model->contour();
+  for (size_t k = 0; k < named.size(); ++k) named[k].source_line = 100 + 10 * static_cast<int>(k);
+  const auto model_named = std::make_shared<CadModel>(named);
+  const size_t lap = static_cast<size_t>(perimeter(named) / 0.8);
+  for (unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
+    FieldJob fj{clean_job(seed), 0.0, 6, 0.1};  // the notch's half circle 0.1 mm oversize
+    const auto obs = field_observations(named, fj, lap);
+    Registration reg(model_named, exact_config(fj.base));
+    for (const Observation& o : obs) reg.add(o);
+    reg.solve();
+    const MismatchReport r = detect_mismatch(*model_named, reg.config(), reg.rho(), obs);
+    for (const MismatchStretch& st : r.stretches)
+      std::printf("  seed %u stretch %.1f..%.1f mm size %.4f +- %.4f z %.1f primitive %d\n", seed, st.from_mm, st.to_mm,
+                  st.size_mm, st.sigma_mm, st.z, st.primitives[0].index);
+    ASSERT_EQ(r.stretches.size(), 1u) << "seed " << seed;
+    const MismatchStretch& st = r.stretches[0];
+    EXPECT_EQ(st.primitives[0].index, 6);
+    EXPECT_EQ(st.primitives[0].dxf_line, 160);
+    EXPECT_NEAR(st.size_mm, 0.1, 3 * st.sigma_mm);
+    const double arc0 = 160 + 60 + 65 + 10 + 2 * 5 * M_PI;  // where the half circle starts
+    EXPECT_GT(st.from_mm, arc0 - 8);
+    EXPECT_LT(st.to_mm, arc0 + 10 * M_PI + 8);
+    // Exclude the stretch and re-solve: the pose and radius are within the thresholds (the
+    // detector's linearised re-fit and a full re-solve without the stretch's contacts agree).
+    const std::vector<double> arc = outline_arc_mm(*model_named, reg.config(), reg.rho(), obs);
+    Registration kept(model_named, exact_config(fj.base));
+    for (size_t i = 0; i < obs.size(); ++i)
+      if (!in_stretch(r, arc[i])) kept.add(obs[i]);
+    kept.set_rho(reg.rho());
+    kept.solve();
+    EXPECT_LT((kept.rho() - r.rho_refit).head<2>().cwiseAbs().maxCoeff(), 0.005);
+    const Vec4 e_all = reg.rho() - fj.base.rho_true, e_kept = kept.rho() - fj.base.rho_true;
+    std::printf("oversize seed %u: stretch %.1f..%.1f mm size %.4f +- %.4f, error all [%.4f %.4f %.4f deg %.4f] excluded [%.4f %.4f %.4f deg %.4f]\n",
+                seed, st.from_mm, st.to_mm, st.size_mm, st.sigma_mm, e_all[0], e_all[1], e_all[2] * 180 / M_PI,
+                e_all[3], e_kept[0], e_kept[1], e_kept[2] * 180 / M_PI, e_kept[3]);
+    EXPECT_LT(e_kept.head<2>().cwiseAbs().maxCoeff(), 0.05);
+    EXPECT_LT(std::abs(e_kept[kTheta]) * 180 / M_PI, 0.02);
+    EXPECT_LT(std::abs(e_kept[kDr]), 0.05);
+  }
+}
+
+TEST(MismatchDetector, RejectsABadConfig) {
+  const CadModel model(testing::rounded_rectangle(180, 80, 10));
+  MismatchConfig bad;
+  bad.false_alarm = 0;
+  EXPECT_THROW(detect_mismatch(model, RegistrationConfig{}, Vec4::Zero(), {}, bad), InputError);
+  const MismatchReport empty = detect_mismatch(model, RegistrationConfig{}, Vec4::Zero(), {});
+  EXPECT_TRUE(empty.stretches.empty());
+}
+
+}  // namespace
+}  // namespace sram
