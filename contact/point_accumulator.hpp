@@ -35,6 +35,9 @@ struct AccumulatorConfig {
 struct TimedObservation {
   double t_s = 0.0;
   Observation obs;
+  // issue 12: set by the estimator's innovation gate (registration/innovation_gate.hpp).
+  double nis = -1.0;   // NIS at the estimate it was tested against (-1: not tested)
+  uint8_t gate = 0;    // GateVerdict: 0 not tested, 1 passed, 2 rejected (not used), 3 re-admitted
 };
 
 /// |H(f)| of an FIR filter with the given taps at freq_hz, sampled at rate_hz.

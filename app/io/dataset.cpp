@@ -117,6 +117,20 @@ void record_dataset(const SimulationReport& report, const std::string& dir_in) {
   write_text_file((dir / "robot0" / "data.csv").string(), robot);
   write_text_file((dir / "path" / "data.csv").string(), path);
   write_text_file((dir / "groundtruth" / "data.csv").string(), truth);
+  // issue 12: estimator. With the innovation gate on, every contact observation of the run and
+  // the gate's verdict (an extra stream; readers of the contract's streams ignore it).
+  if (gate_config(s).enabled()) {
+    fs::create_directories(dir / "sram0", ec);
+    if (ec) throw InputError(located((dir / "sram0").string(), 0, "cannot create folder: " + ec.message()));
+    std::string obs = "#timestamp [ns],x [mm],y [mm],nx,ny,force [N],nis,gate (0 not tested, 1 passed, 2 rejected, 3 readmitted)\n";
+    for (size_t i = 0; i < run.observation_log.size(); ++i) {
+      const Observation& o = run.observation_log[i];
+      append(obs, "%lld,%.12g,%.12g,%.12g,%.12g,%.12g,%.9g,%d\n",
+             static_cast<long long>(std::llround(run.observation_t_s[i] * 1e9)), o.p_t.x(), o.p_t.y(), o.u_n.x(),
+             o.u_n.y(), o.force_N, run.observation_nis[i], static_cast<int>(run.observation_gate[i]));
+    }
+    write_text_file((dir / "sram0" / "data.csv").string(), obs);
+  }
 }
 
 }  // namespace sram::app

@@ -226,7 +226,14 @@ std::string scenario_yaml(const Scenario& s) {
     << YAML::Key << "fold_observations" << YAML::Value << s.fold_observations << YAML::Key << "compliance_rel_sigma" << YAML::Value
     << s.compliance_rel_sigma << YAML::Key << "filter_cutoff_hz" << YAML::Value << s.filter_cutoff_hz << YAML::Key
     << "contact_threshold_N" << YAML::Value << s.contact_threshold_N << YAML::Key << "robust_loss" << YAML::Value
-    << s.robust_loss << YAML::Key << "robust_k" << YAML::Value << s.robust_k << YAML::EndMap;
+    << s.robust_loss << YAML::Key << "robust_k" << YAML::Value << s.robust_k;
+  // issue 12: estimator
+  e << YAML::Key << "gate_probability" << YAML::Value << s.gate_probability << YAML::Key << "gate_max_consecutive"
+    << YAML::Value << s.gate_max_consecutive << YAML::Key << "wear_rate_mm_per_m" << YAML::Value << s.wear_rate_mm_per_m
+    << YAML::Key << "wear_process_sigma_mm_per_sqrt_m" << YAML::Value << s.wear_process_sigma_mm_per_sqrt_m
+    << YAML::Key << "mismatch_detector" << YAML::Value << s.mismatch_detector << YAML::Key << "mismatch_false_alarm"
+    << YAML::Value << s.mismatch_false_alarm << YAML::Key << "mismatch_min_size_mm" << YAML::Value
+    << s.mismatch_min_size_mm << YAML::EndMap;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
   if (!s.camera_yaml.empty()) e << YAML::Key << "file" << YAML::Value << s.camera_yaml;
   e << YAML::Key << "extrinsics_sigma_mm" << YAML::Value << s.camera_extrinsics_sigma_mm << YAML::Key
@@ -340,6 +347,15 @@ Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
   s.contact_threshold_N = r.number("sram.contact_threshold_N", s.contact_threshold_N, 0, 1e4, true);
   s.robust_loss = r.text("sram.robust_loss", s.robust_loss, {"none", "huber", "cauchy", "geman_mcclure"});
   s.robust_k = r.number("sram.robust_k", s.robust_k, 0, 100, true);
+  // issue 12: estimator
+  s.gate_probability = r.number("sram.gate_probability", s.gate_probability, 0, 0.999999999);
+  s.gate_max_consecutive = static_cast<int>(r.number("sram.gate_max_consecutive", s.gate_max_consecutive, 1, 1e6));
+  s.wear_rate_mm_per_m = r.number("sram.wear_rate_mm_per_m", s.wear_rate_mm_per_m, 0, 100);
+  s.wear_process_sigma_mm_per_sqrt_m =
+      r.number("sram.wear_process_sigma_mm_per_sqrt_m", s.wear_process_sigma_mm_per_sqrt_m, -1, 100);
+  s.mismatch_detector = r.flag("sram.mismatch_detector", s.mismatch_detector);
+  s.mismatch_false_alarm = r.number("sram.mismatch_false_alarm", s.mismatch_false_alarm, 1e-9, 0.5);
+  s.mismatch_min_size_mm = r.number("sram.mismatch_min_size_mm", s.mismatch_min_size_mm, 0, 100);
 
   if (r.has("camera.file")) {
     const std::string cam = r.text("camera.file", "");

@@ -61,6 +61,14 @@ struct Scenario {
   int fold_observations = 250;
   std::string robust_loss = "none";               // none | huber | cauchy | geman_mcclure (robust_loss.hpp)
   double robust_k = 1.345;                        // sigmas of S_i
+  // issue 12: estimator
+  double gate_probability = 0;                    // innovation gate (chi-square probability); 0 = off
+  int gate_max_consecutive = 25;                  // rejections in a row before re-admission
+  double wear_rate_mm_per_m = 0;                  // tool wear the estimator expects (sets the random walk)
+  double wear_process_sigma_mm_per_sqrt_m = -1;   // dr random walk; < 0: derived from wear_rate_mm_per_m
+  bool mismatch_detector = true;                  // model-mismatch detector in summary.json
+  double mismatch_false_alarm = 0.01;             // probability of any alarm on a consistent lap
+  double mismatch_min_size_mm = 0.02;             // smaller offsets are not reported
 
   std::string camera_yaml;                        // vision: camera file (resolved), "" = default camera
   // Uncertainty of the camera-to-robot registration (hand-eye calibration), added to the located

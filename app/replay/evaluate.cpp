@@ -9,6 +9,7 @@
 
 #include "app/report/figures.hpp"
 #include "app/report/plot.hpp"
+#include "app/report/field_estimation.hpp"
 #include "app/report/report.hpp"
 #include "app/sim/simulate.hpp"
 #include "app/sim/vision_seed.hpp"
@@ -210,6 +211,8 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
   cfg.registration.P0 = r.P_seed;
   cfg.bounded = bounded_config(s);
   cfg.gain = admittance_gain_config(s);
+  cfg.gate = gate_config(s);  // issue 12: estimator
+  r.gate_config = cfg.gate;
   // The covariance (for the trace's sigma and the admittance tuning it implies) costs as much as
   // an update and does not change the estimate: it is refreshed at most kTraceCovariances times.
   const size_t total_updates = (n + cfg.samples_per_update - 1) / cfg.samples_per_update;
@@ -232,6 +235,9 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
       const TimedObservation& o = core->new_observations().back();
       r.observation_t_s.push_back(o.t_s);
       r.observation_force_N.push_back(o.obs.force_N);
+      r.observation_log.push_back(o.obs);
+      r.observation_nis.push_back(o.nis);
+      r.observation_gate.push_back(o.gate);
       core->clear_new_observations();
     }
     if (!core->update_due() && k + 1 != n) continue;
@@ -256,6 +262,11 @@ EvaluationResult evaluate_dataset(const Dataset& d, const EvaluateOptions& optio
   r.P_eq17 = estimator.covariance();
   r.P_final = estimator.honest_covariance();
   r.observations = estimator.size();
+  r.gate = core->gate_stats();
+  r.mismatch_config = mismatch_config(s);
+  if (s.mismatch_detector)
+    r.mismatch = last_lap_mismatch(CadModel(d.part.outer), cfg.registration, r.rho_final, r.observation_log,
+                                   r.observation_t_s, r.observation_gate, s);
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return r;
 }
@@ -283,6 +294,9 @@ nlohmann::json evaluation_summary_json(const EvaluationResult& r) {
                   {"robot_rate_hz", r.robot_rate_hz}, {"path_samples", r.path_samples},
                   {"samples_used", r.samples_used},   {"samples_dropped", r.samples_dropped},
                   {"resampled", r.resampled}};
+  // issue 12: estimator
+  if (r.gate_config.enabled()) j["gating"] = gating_json(r.gate, r.gate_config);
+  if (r.mismatch) j["model_mismatch"] = mismatch_json(*r.mismatch, r.mismatch_config, r.rho_true);
   if (r.rho_true) {
     const Vec4 error = r.rho_final - *r.rho_true;
     j["rho_true"] = rho_json(*r.rho_true);

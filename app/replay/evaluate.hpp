@@ -19,6 +19,9 @@
 // groundtruth, fig7.png.
 #pragma once
 
+#include "registration/innovation_gate.hpp"
+#include "registration/mismatch_detector.hpp"
+
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -59,6 +62,15 @@ struct EvaluationResult {
   std::vector<EvaluationRow> trace;  // one row per SRAM update
   std::vector<double> observation_t_s, observation_force_N;
   std::optional<Vec4> rho_true;      // groundtruth at the last evaluated stamp
+  // issue 12: estimator. Every observation with the gate's NIS and verdict, the gate's counters,
+  // and the model-mismatch detector on the last lap (sram.mismatch_detector).
+  std::vector<Observation> observation_log;
+  std::vector<double> observation_nis;
+  std::vector<uint8_t> observation_gate;
+  GateConfig gate_config;
+  GateStats gate;
+  MismatchConfig mismatch_config;
+  std::optional<MismatchReport> mismatch;
 };
 
 struct EvaluateOptions {

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "app/report/sim_figures.hpp"
+#include "app/report/field_estimation.hpp"
 #include "app/report/report.hpp"
 #include "app/sim/vision_seed.hpp"
 
@@ -52,6 +53,12 @@ SimulationReport simulate(const Scenario& s, const Part& part, bool show_progres
   options.sram = true;
   options.on_progress = [&](double f) { progress("sram   ", f); };
   r.sram = run_contouring(r.setup, options);
+  // issue 12: estimator
+  if (s.mismatch_detector) {
+    RegistrationConfig rc = job_spec(r.setup, true).estimator.registration;
+    r.mismatch = last_lap_mismatch(*r.setup.nominal, rc, r.sram.rho_final, r.sram.observation_log,
+                                   r.sram.observation_t_s, r.sram.observation_gate, r.setup.scenario);
+  }
   return r;
 }
 
@@ -89,6 +96,13 @@ nlohmann::json summary_json(const SimulationReport& r) {
   j["simulated_s"] = r.sram.simulated_s;
   j["observations"] = r.sram.observations;
   if (r.probed) j["compliance_probe"] = probe_json(r.probe);
+  // issue 12: estimator
+  const GateConfig gate = gate_config(r.setup.scenario);
+  if (gate.enabled()) j["gating"] = gating_json(r.sram.gate, gate);
+  if (wear_sigma(r.setup.scenario) > 0.0)
+    j["wear_state"] = {{"sigma_mm_per_sqrt_m", wear_sigma(r.setup.scenario)},
+                       {"rate_mm_per_m", r.setup.scenario.wear_rate_mm_per_m}};
+  if (r.mismatch) j["model_mismatch"] = mismatch_json(*r.mismatch, mismatch_config(r.setup.scenario), r.setup.rho_true);
   j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
   j["warnings"] = r.warnings;
   j["unreachable"] = json::array();
@@ -101,8 +115,10 @@ nlohmann::json summary_json(const SimulationReport& r) {
 
 std::string trace_csv(const SimulationReport& r) {
   std::ostringstream out;
+  const bool gated = gate_config(r.setup.scenario).enabled();  // issue 12: two more columns
   out << "t_s,dx_mm,dy_mm,theta_deg,dr_mm,sigma_dx_mm,sigma_dy_mm,sigma_theta_deg,sigma_dr_mm,"
-         "sigma_a_mm,gamma_a,path_error_nominal_mm,path_error_sram_mm,force_N,observations\n";
+         "sigma_a_mm,gamma_a,path_error_nominal_mm,path_error_sram_mm,force_N,observations"
+      << (gated ? ",gate_rejected,gate_readmitted\n" : "\n");
   out.precision(9);
   const size_t n = std::min(r.sram.trace.size(), r.nominal.trace.size());
   for (size_t i = 0; i < n; ++i) {
@@ -113,7 +129,9 @@ std::string trace_csv(const SimulationReport& r) {
     for (double v : rho) out << ',' << v;
     for (double v : sig) out << ',' << v;
     out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << csv_number(r.nominal.trace[i].path_error_mm) << ','
-        << csv_number(row.path_error_mm) << ',' << row.force_N << ',' << row.observations << '\n';
+        << csv_number(row.path_error_mm) << ',' << row.force_N << ',' << row.observations;
+    if (gated) out << ',' << row.gate_rejected << ',' << row.gate_readmitted;
+    out << '\n';
   }
   return out.str();
 }
@@ -121,6 +139,9 @@ std::string trace_csv(const SimulationReport& r) {
 void write_simulation_outputs(const SimulationReport& r, const std::string& out_dir) {
   write_json_file(out_dir + "/summary.json", summary_json(r));
   write_text_file(out_dir + "/trace.csv", trace_csv(r));
+  if (gate_config(r.setup.scenario).enabled())  // issue 12: every observation with its gate verdict
+    write_text_file(out_dir + "/observations.csv", observations_csv(r.sram.observation_t_s, r.sram.observation_log,
+                                                                  r.sram.observation_nis, r.sram.observation_gate));
   write_simulation_figures(r.setup, r.nominal, r.sram, out_dir + "/fig6.png", out_dir + "/fig7.png");
 }
 

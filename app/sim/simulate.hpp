@@ -2,6 +2,10 @@
 // (summary.json, trace.csv, fig6.png, fig7.png).
 #pragma once
 
+#include <optional>
+
+#include "registration/mismatch_detector.hpp"
+
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -17,6 +21,9 @@ struct SimulationReport {
   ComplianceProbeResult probe;
   std::vector<UnreachedStretch> unreached;  // stretches of the edge the tool cannot reach
   std::vector<std::string> warnings;        // one line each, for the user
+  // issue 12: estimator. The model-mismatch detector on the SRAM run's last lap at rho_final
+  // (sram.mismatch_detector).
+  std::optional<MismatchReport> mismatch;
 };
 
 /// The planner's unreached stretches for the setup's path (planned at the nominal path's offset).

@@ -47,7 +47,23 @@ BoundedConfig bounded_config(const Scenario& s) {
   BoundedConfig c;
   c.window = static_cast<size_t>(s.window_observations);
   c.fold_chunk = static_cast<size_t>(s.fold_observations);
+  c.wear_sigma_mm_per_sqrt_m = wear_sigma(s);  // issue 12: estimator
   return c;
+}
+
+// issue 12: estimator
+GateConfig gate_config(const Scenario& s) {
+  GateConfig c;
+  c.probability = s.gate_probability;
+  c.max_consecutive = s.gate_max_consecutive;
+  return c;
+}
+
+double wear_sigma(const Scenario& s) {
+  if (s.wear_process_sigma_mm_per_sqrt_m >= 0.0) return s.wear_process_sigma_mm_per_sqrt_m;
+  const double contacts_per_m = 1000.0 * s.sram_rate_hz / s.feed_mm_per_s;
+  const double var_n = 0.5 * (s.S_sigma_mm[0] * s.S_sigma_mm[0] + s.S_sigma_mm[1] * s.S_sigma_mm[1]);
+  return wear_sigma_from_rate(s.wear_rate_mm_per_m, contacts_per_m / var_n);
 }
 
 AdmittanceGainConfig admittance_gain_config(const Scenario& s) {
@@ -123,6 +139,7 @@ JobSpec job_spec(const SimulationSetup& setup, bool sram) {
   e.gain = c.gain;
   e.samples_per_update = steps;
   e.estimate = sram;
+  e.gate = gate_config(s);  // issue 12: estimator
   return job;
 }
 
@@ -206,6 +223,8 @@ class SimulationSink : public RecordSink {
       tr.path_error_mm = e_path;
       tr.force_N = estimate_.last_force_N;
       tr.observations = estimate_.observations;
+      tr.gate_rejected = estimate_.gate_rejected;
+      tr.gate_readmitted = estimate_.gate_readmitted;
       r_.trace.push_back(tr);
       r_.tool_trace.push_back(tool);
       r_.command_trace.push_back(row.command_point);
@@ -261,6 +280,8 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   ro.hooks.on_observation = [&](const TimedObservation& o) {
     result.observation_t_s.push_back(o.t_s);
     result.observation_log.push_back(o.obs);
+    result.observation_nis.push_back(o.nis);
+    result.observation_gate.push_back(o.gate);
   };
   ro.hooks.on_progress = [&](double f) {
     if (options.on_progress) options.on_progress(f);
@@ -280,6 +301,7 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   result.P_eq17 = options.sram ? core.covariance() : setup.P_seed;
   result.P_final = options.sram ? core.honest_covariance() : setup.P_seed;
   result.observations = options.sram ? core.registration().size() : result.observation_log.size();
+  result.gate = core.gate_stats();
   return result;
 }
 

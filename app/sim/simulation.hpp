@@ -47,6 +47,13 @@ int steps_per_update(const Scenario& s, double input_rate_hz);
 AccumulatorConfig accumulator_config(const Scenario& s, double input_rate_hz);
 BoundedConfig bounded_config(const Scenario& s);
 AdmittanceGainConfig admittance_gain_config(const Scenario& s);
+// issue 12: estimator
+/// The innovation gate of sram.gate_probability / sram.gate_max_consecutive.
+GateConfig gate_config(const Scenario& s);
+/// sigma of the dr random walk, mm/sqrt(m): sram.wear_process_sigma_mm_per_sqrt_m, or (< 0)
+/// derived from sram.wear_rate_mm_per_m with the information of S_i at the contact spacing
+/// feed / sram.rate_hz (wear_sigma_from_rate); 0 without wear.
+double wear_sigma(const Scenario& s);
 
 /// The runtime's job for a setup: the path, the nominal outline, the control cycle's and the
 /// estimator's configuration (sram = false: plain admittance, the estimator only accumulates).
@@ -79,6 +86,7 @@ struct TraceRow {
   double path_error_mm;  // this run
   double force_N;        // filtered measured force of the last observation (0: none)
   size_t observations;
+  uint64_t gate_rejected = 0, gate_readmitted = 0;  // issue 12: totals so far
 };
 
 struct RunSnapshot {
@@ -105,6 +113,11 @@ struct RunResult {
   std::vector<double> path_error_t_s, path_error_mm;  // at the SRAM rate
   std::vector<double> observation_t_s;   // every observation the accumulator produced ...
   std::vector<Observation> observation_log;  // ... in both runs (the estimator holds the same in SRAM runs)
+  // issue 12: per observation, the innovation gate's NIS (-1: not tested) and verdict
+  // (GateVerdict; rejected ones are in observation_log but not in the estimator).
+  std::vector<double> observation_nis;
+  std::vector<uint8_t> observation_gate;
+  GateStats gate;
 };
 
 struct RunOptions {

@@ -24,6 +24,8 @@ struct EstimateSnapshot {
   bool estimating = true;       // false: accumulate only (plain-admittance runs)
   bool consistent = true;       // the windowed innovation test (ConsistencyTest) passes
   bool full_hessian = true;     // the last step used the full Hessian
+  uint64_t gate_rejected = 0;   // issue 12: observations the innovation gate rejected so far
+  uint64_t gate_readmitted = 0; // ... and re-admitted after a run of rejections
 };
 
 }  // namespace sram

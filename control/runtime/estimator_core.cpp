@@ -8,8 +8,11 @@ namespace sram {
 
 EstimatorCore::EstimatorCore(std::shared_ptr<const CadModel> nominal_outline, const EstimatorCoreConfig& config)
     : config_(config),
+      nominal_(nominal_outline),
       accumulator_(config.accumulator),
-      estimator_(std::move(nominal_outline), config.registration, config.bounded) {
+      estimator_(std::move(nominal_outline), config.registration, config.bounded),
+      gate_(config.gate) {
+  wear_ = config_.bounded.wear_sigma_mm_per_sqrt_m > 0.0;
   if (config_.samples_per_update < 1)
     throw InputError("estimator: samples_per_update must be >= 1, got " + std::to_string(config_.samples_per_update));
   snapshot_.rho = config_.registration.rho0;
@@ -29,10 +32,31 @@ bool EstimatorCore::push(const ObservationSample& s) {
   const auto obs = accumulator_.push(s.t_s, s.tool_centre, s.path_normal, s.normal_force_N);
   if (!obs) return false;
   if (consistency_) consistency_->observe(obs->obs, estimator_.rho(), snapshot_.P_eq17);
-  if (config_.estimate) estimator_.add(obs->obs);
+  TimedObservation timed = *obs;
+  if (config_.estimate && wear_) {
+    // Machined length for the wear random walk: the distance between consecutive contacts, less
+    // the position noise's share (E|d + n|^2 = |d|^2 + 2 tr S); a gap of more than 1.5 output
+    // periods is a lift-off, no wear across it.
+    const double period = 1.0 / config_.accumulator.output_rate_hz;
+    if (have_last_ && timed.t_s - last_t_s_ <= 1.5 * period) {
+      const double d2 = (timed.obs.p_t - last_p_).squaredNorm() - 2.0 * config_.registration.S.trace();
+      estimator_.advance(std::sqrt(std::max(0.0, d2)));
+    }
+    have_last_ = true;
+    last_t_s_ = timed.t_s;
+    last_p_ = timed.obs.p_t;
+  }
+  if (config_.estimate && config_.gate.enabled()) {
+    const Innovation inn = observation_innovation(*nominal_, config_.registration, estimator_.rho(), snapshot_.P, timed.obs);
+    timed.nis = inn.nis;
+    timed.gate = static_cast<uint8_t>(gate_.judge(inn, gate_armed_));
+    snapshot_.gate_rejected = gate_.stats().rejected;
+    snapshot_.gate_readmitted = gate_.stats().readmitted;
+  }
+  if (config_.estimate && admitted(static_cast<GateVerdict>(timed.gate))) estimator_.add(timed.obs);
   ++accumulated_;
-  snapshot_.last_force_N = obs->obs.force_N;
-  new_observations_.push_back(*obs);
+  snapshot_.last_force_N = timed.obs.force_N;
+  new_observations_.push_back(timed);
   return true;
 }
 
@@ -47,6 +71,7 @@ const EstimateSnapshot& EstimatorCore::update(int64_t now_ns, bool force_covaria
   }
   const auto t0 = std::chrono::steady_clock::now();
   const UpdateReport report = estimator_.update();
+  gate_armed_ = remaining_sigma2(report.step_fraction, report.predicted_decrease) <= config_.gate.arm_sigma2;
   bool full = true;
   const bool with_covariance = force_covariance || config_.covariance_every <= 1 ||
                                snapshot_.updates % static_cast<uint64_t>(config_.covariance_every) == 0;

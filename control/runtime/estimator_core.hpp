@@ -23,6 +23,7 @@
 #include "control/runtime/estimate_snapshot.hpp"
 #include "control/runtime/samples.hpp"
 #include "registration/bounded_registration.hpp"
+#include "registration/innovation_gate.hpp"
 
 namespace sram {
 
@@ -36,6 +37,10 @@ struct EstimatorCoreConfig {
   /// Covariances (Eq. 17 and honest) every this many updates (1: every update, what the live
   /// loop needs for gamma_a; an offline replay may thin them: they do not change the estimate).
   int covariance_every = 1;
+  /// issue 12: innovation gate of each observation before it is added (innovation_gate.hpp; off
+  /// by default). The innovation is taken at the current estimate with the honest P of the last
+  /// update; rejected observations are not added but kept in new_observations() with their flag.
+  GateConfig gate;
 };
 
 /// Hook for the windowed innovation-consistency test (implemented by the cell's supervisor
@@ -74,6 +79,8 @@ class EstimatorCore {
   void clear_new_observations() { new_observations_.clear(); }
 
   void set_consistency_test(ConsistencyTest* test) { consistency_ = test; }
+  /// The gate's counters (all zero when it is off).
+  const GateStats& gate_stats() const { return gate_.stats(); }
   const EstimatorCoreConfig& config() const { return config_; }
   const BoundedRegistration& registration() const { return estimator_; }
   const PointAccumulator& accumulator() const { return accumulator_; }
@@ -83,11 +90,18 @@ class EstimatorCore {
 
  private:
   EstimatorCoreConfig config_;
+  std::shared_ptr<const CadModel> nominal_;
   PointAccumulator accumulator_;
   BoundedRegistration estimator_;
   EstimateSnapshot snapshot_;
   std::vector<TimedObservation> new_observations_;
   ConsistencyTest* consistency_ = nullptr;
+  InnovationGate gate_;
+  bool gate_armed_ = false;        // the last update left rho at its optimum (innovation_gate.hpp)
+  bool wear_ = false;              // machined length goes to the estimator's wear prediction
+  bool have_last_ = false;
+  double last_t_s_ = 0;
+  Vec2 last_p_ = Vec2::Zero();
   int since_update_ = 0;
   uint64_t accumulated_ = 0;
 };
