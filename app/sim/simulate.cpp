@@ -111,6 +111,21 @@ nlohmann::json summary_json(const SimulationReport& r) {
     j["cycle_time_s"] = {{"nominal", r.nominal.cycle_time_s}, {"sram", r.sram.cycle_time_s}};
     j["tool_wear_mm"] = {{"nominal", r.nominal.tool_wear_mm}, {"sram", r.sram.tool_wear_mm}};
     j["machined_mm"] = {{"nominal", r.nominal.machined_mm}, {"sram", r.sram.machined_mm}};
+    if (r.sram.tool_wear_mm > 0.0) {
+      // error_final compares with the radius at the start; a worn tool's truth moved since.
+      Vec4 rho_true_end = r.setup.rho_true;
+      rho_true_end[kDr] = r.sram.dr_true_final_mm;
+      const Vec4 e_end = r.sram.rho_final - rho_true_end;
+      const size_t n = r.sram.dr_tracking_count;
+      j["wear_tracking"] = {
+          {"rho_true_end", rho_json(rho_true_end)},
+          {"error_final_worn", rho_json(e_end)},
+          {"nees_final_worn", number_json(nees(e_end, r.sram.P_final))},
+          {"updates_after_first_lap", n},
+          {"dr_error_max_mm", n ? number_json(r.sram.dr_tracking_max_mm) : json(nullptr)},
+          {"dr_error_rms_mm", n ? number_json(std::sqrt(r.sram.dr_tracking_sq_ / n)) : json(nullptr)},
+          {"dr_nees_mean", n ? number_json(r.sram.dr_tracking_nees_sum / n) : json(nullptr)}};
+    }
   }
   if (r.sram.burred) {
     auto burr = [](const RunResult& run) {
@@ -226,6 +241,13 @@ std::string summary_table(const nlohmann::json& j) {
     out += buf;
   }
   if (j.contains("tool_wear_mm")) {
+    if (j.contains("wear_tracking") && !j["wear_tracking"]["dr_error_max_mm"].is_null()) {
+      const auto& w = j["wear_tracking"];
+      std::snprintf(buf, sizeof buf, "  dr vs worn tool after lap 1: max |error| %.4f mm, rms %.4f mm, mean NEES(dr) %.2f (%zu updates)\n",
+                    w["dr_error_max_mm"].get<double>(), w["dr_error_rms_mm"].get<double>(), w["dr_nees_mean"].get<double>(),
+                    w["updates_after_first_lap"].get<size_t>());
+      out += buf;
+    }
     std::snprintf(buf, sizeof buf, "  tool wear       nominal %.4f mm   sram %.4f mm   cycle time %.1f / %.1f s\n",
                   j["tool_wear_mm"]["nominal"].get<double>(), j["tool_wear_mm"]["sram"].get<double>(),
                   j["cycle_time_s"]["nominal"].get<double>(), j["cycle_time_s"]["sram"].get<double>());

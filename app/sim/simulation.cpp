@@ -231,6 +231,8 @@ class SimulationSink : public RecordSink {
       : setup_(setup), options_(options), cell_(cell), r_(result) {
     n_ = setup.path.size();
     while (first_lap_sample_ < n_ && setup.path[first_lap_sample_].lead_in) ++first_lap_sample_;
+    lap_mm_ = perimeter(setup.part.outer);
+    r_.dr_true_final_mm = setup.rho_true[kDr];
   }
 
   void on_estimate(const EstimateSnapshot& e) {
@@ -287,6 +289,17 @@ class SimulationSink : public RecordSink {
       tr.gate_rejected = estimate_.gate_rejected;
       tr.gate_readmitted = estimate_.gate_readmitted;
       r_.trace.push_back(tr);
+      // The true radius offset now (the tool wears): how well dr tracks it after the first lap.
+      const double dr_true = setup_.rho_true[kDr] - cell_.world().tool_wear_mm();
+      if (options_.sram && cell_.world().machined_mm() >= lap_mm_ && estimate_.updates > 0) {
+        const double e = std::abs(rho[kDr] - dr_true);
+        r_.dr_tracking_max_mm = std::max(r_.dr_tracking_max_mm, e);
+        r_.dr_tracking_sq_ += e * e;
+        const double s_dr = tr.sigma[kDr];
+        if (s_dr > 0) r_.dr_tracking_nees_sum += e * e / (s_dr * s_dr);
+        ++r_.dr_tracking_count;
+      }
+      r_.dr_true_final_mm = dr_true;
       r_.tool_trace.push_back(tool);
       r_.command_trace.push_back(row.command_point);
       r_.path_error_t_s.push_back(row.t_s);
@@ -314,6 +327,7 @@ class SimulationSink : public RecordSink {
   SimCell& cell_;
   RunResult& r_;
   size_t n_ = 0, first_lap_sample_ = 0, next_snapshot_ = 0;
+  double lap_mm_ = 0;
   EstimateSnapshot estimate_;
   bool update_pending_ = false;
   double err_sq_ = 0, err_max_ = 0, force_sq_ = 0;

@@ -122,6 +122,12 @@ struct RunResult {
   bool burred = false;
   double burr_removed_fraction = 1, burr_residual_max_mm = 0, burr_residual_mean_mm = 0;
   std::vector<double> burr_residual_mm;  // per cell of the burr profile, along the true outline
+  // The true dr at the end (the start's minus the tool's wear) and, at every SRAM update after the
+  // first lap of machined edge, |dr estimate - true dr| (max, sum of squares, and its NEES sum
+  // with the estimate's own sigma_dr).
+  double dr_true_final_mm = 0;
+  double dr_tracking_max_mm = 0, dr_tracking_sq_ = 0, dr_tracking_nees_sum = 0;
+  size_t dr_tracking_count = 0;
   // issue 12: per observation, the innovation gate's NIS (-1: not tested) and verdict
   // (GateVerdict; rejected ones are in observation_log but not in the estimator).
   std::vector<double> observation_nis;

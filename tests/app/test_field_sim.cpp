@@ -161,5 +161,23 @@ TEST(FieldSim, BurredPartRunsAndReportsRemovalAndWear) {
   EXPECT_EQ(csv.rfind("s_mm,initial_mm,nominal_mm,sram_mm\n", 0), 0u);
 }
 
+// A worn tool's truth moves: summary.json's wear_tracking compares dr with the radius at the end
+// (the start's minus the wear) and, after the first lap, at every update.
+TEST(FieldSim, WearTrackingComparesWithTheWornRadius) {
+  const Scenario s = load_scenario(kDir + "field_burrs.yaml", {"tool.wear_mm_per_m=0.05", "process.overlap_mm=600"});
+  const SimulationReport r = simulate(s, load_part(s.part_dxf, s.part_index), false);
+  ASSERT_GT(r.sram.tool_wear_mm, 0.05);  // 0.05 mm/m over more than one metre of edge
+  EXPECT_NEAR(r.sram.dr_true_final_mm, r.setup.rho_true[kDr] - r.sram.tool_wear_mm, 1e-12);
+  const nlohmann::json j = summary_json(r);
+  ASSERT_TRUE(j.contains("wear_tracking"));
+  const auto& w = j["wear_tracking"];
+  EXPECT_NEAR(w["rho_true_end"][3].get<double>(), r.sram.dr_true_final_mm, 1e-12);
+  EXPECT_NEAR(w["error_final_worn"][3].get<double>(), r.sram.rho_final[kDr] - r.sram.dr_true_final_mm, 1e-12);
+  EXPECT_NEAR(w["error_final_worn"][3].get<double>() - j["error_final"][3].get<double>(), r.sram.tool_wear_mm, 1e-12);
+  EXPECT_GT(w["updates_after_first_lap"].get<size_t>(), 100u);
+  EXPECT_GE(w["dr_error_max_mm"].get<double>(), std::abs(w["error_final_worn"][3].get<double>()) - 1e-3);
+  EXPECT_NE(summary_table(j).find("dr vs worn tool"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace sram::app
