@@ -72,6 +72,12 @@ double number(const Pair& p, const std::string& name, const std::string& entity)
   if (p.value.empty() || *end != '\0' || errno != 0 || !std::isfinite(v))
     throw InputError(located(name, p.line + 1, "expected a number for group code " + std::to_string(p.code) +
                                                    " of " + entity + ", got '" + p.value + "'"));
+  // No drawing is a thousand kilometres across; beyond this the geometry (a float kd-tree over the
+  // endpoints, squared distances) would overflow (fuzzing found 1.01e79 reaching a PCL assert).
+  constexpr double kMaxMagnitude = 1e9;
+  if (std::abs(v) > kMaxMagnitude)
+    throw InputError(located(name, p.line + 1, "group code " + std::to_string(p.code) + " of " + entity + ": " +
+                                                   p.value + " is beyond +-1e9"));
   return v;
 }
 
