@@ -49,9 +49,20 @@ struct SyntheticJob {
   unsigned seed = 7;
 };
 
+/// Field effects on the truth (issue 12), all off by default: the true tool radius drifting
+/// linearly with the observation index (wear), one primitive of the true outline pushed outwards
+/// (an as-made feature oversize).
+struct SyntheticField {
+  double wear_total_mm = 0.0;   // true radius loss over the n observations
+  int oversize_primitive = -1;
+  double oversize_mm = 0.0;
+};
+
 /// n observations walking the true outline lap after lap (u_n from the nominal outline, as a
-/// planner would give it).
-inline std::vector<Observation> synthetic_observations(const Loop& nominal, const SyntheticJob& job, size_t n) {
+/// planner would give it). dr_true (optional) receives the true dr of each observation.
+inline std::vector<Observation> synthetic_observations(const Loop& nominal, const SyntheticJob& job, size_t n,
+                                                       const SyntheticField& field = {},
+                                                       std::vector<double>* dr_true = nullptr) {
   const Loop truth = transformed(nominal, job.rho_true[kTheta], Vec2(job.rho_true[kDx], job.rho_true[kDy]));
   std::vector<double> lengths;
   double total = 0.0;
@@ -61,7 +72,6 @@ inline std::vector<Observation> synthetic_observations(const Loop& nominal, cons
   }
   std::mt19937_64 rng(job.seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  const double r_true = job.radius_nominal_mm + job.rho_true[kDr];
   std::vector<Observation> out;
   out.reserve(n);
   for (size_t i = 0; i < n; ++i) {
@@ -69,15 +79,18 @@ inline std::vector<Observation> synthetic_observations(const Loop& nominal, cons
     size_t k = 0;
     while (k + 1 < truth.size() && s > lengths[k]) s -= lengths[k++];
     const double u = std::clamp(s / lengths[k], 0.0, 1.0);
-    const Vec2 edge = point_at(truth[k], u);
     const Vec2 t = tangent_at(truth[k], u);
     const Vec2 outward(t.y(), -t.x());  // part on the left of a CCW loop
+    const double proud = static_cast<int>(k) == field.oversize_primitive ? field.oversize_mm : 0.0;
+    const Vec2 edge = point_at(truth[k], u) + proud * outward;
+    const double dr = job.rho_true[kDr] - field.wear_total_mm * static_cast<double>(i) / n;
+    if (dr_true) dr_true->push_back(dr);
     // Period of 2 pi / 0.0137 = 459 observations: not locked to the lap, so the assumed-stiffness
     // error (proportional to f) does not turn into a fixed shape error around the part.
     const double f_true = job.force_N + job.force_ripple_N * std::sin(0.0137 * i);
     const double deflection = 1000.0 * f_true / job.stiffness_true_N_per_m;
     Observation o;
-    o.p_t = edge + (r_true - deflection) * outward +
+    o.p_t = edge + (job.radius_nominal_mm + dr - deflection) * outward +
             job.position_noise_mm * Vec2(unit(rng), unit(rng));
     // The planner's normal: the nominal outline's inward normal at the corresponding point
     // (u_n always points from the tool centre towards the edge, even where the tool centre lies

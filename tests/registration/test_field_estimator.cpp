@@ -29,36 +29,8 @@ struct FieldJob {
 
 std::vector<Observation> field_observations(const Loop& nominal, const FieldJob& fj, size_t n,
                                             std::vector<double>* dr_true = nullptr) {
-  const testing::SyntheticJob& job = fj.base;
-  const Loop truth = transformed(nominal, job.rho_true[kTheta], Vec2(job.rho_true[kDx], job.rho_true[kDy]));
-  std::vector<double> lengths;
-  double total = 0.0;
-  for (const Primitive& p : truth) {
-    lengths.push_back(length(p));
-    total += lengths.back();
-  }
-  std::mt19937_64 rng(job.seed);
-  std::normal_distribution<double> unit(0.0, 1.0);
-  std::vector<Observation> out;
-  for (size_t i = 0; i < n; ++i) {
-    double s = std::fmod(i * job.spacing_mm, total);
-    size_t k = 0;
-    while (k + 1 < truth.size() && s > lengths[k]) s -= lengths[k++];
-    const double u = std::clamp(s / lengths[k], 0.0, 1.0);
-    const Vec2 t = tangent_at(truth[k], u);
-    const Vec2 outward(t.y(), -t.x());
-    const Vec2 edge = point_at(truth[k], u) + (static_cast<int>(k) == fj.oversize_primitive ? fj.oversize_mm : 0.0) * outward;
-    const double dr = job.rho_true[kDr] - fj.wear_total_mm * static_cast<double>(i) / n;
-    if (dr_true) dr_true->push_back(dr);
-    const double f_true = job.force_N + job.force_ripple_N * std::sin(0.0137 * i);
-    const double deflection = 1000.0 * f_true / job.stiffness_true_N_per_m;
-    Observation o;
-    o.p_t = edge + (job.radius_nominal_mm + dr - deflection) * outward + job.position_noise_mm * Vec2(unit(rng), unit(rng));
-    o.u_n = -(Eigen::Rotation2Dd(-job.rho_true[kTheta]) * outward);
-    o.force_N = f_true + job.force_noise_N * unit(rng);
-    out.push_back(o);
-  }
-  return out;
+  return testing::synthetic_observations(nominal, fj.base, n, {fj.wear_total_mm, fj.oversize_primitive, fj.oversize_mm},
+                                         dr_true);
 }
 
 // The estimator knows the stiffness exactly and S is the true noise, so that NEES isolates what
