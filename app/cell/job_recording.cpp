@@ -99,10 +99,7 @@ void JobRecording::write(const RecordRow& r) {
     std::fprintf(truth_, "%lld,%.12g,%.12g,%.12g,%.12g\n", t, rho[0], rho[1], rho[2], rho[3]);
   }
   if (totals_.rows % steps_ == 0) {
-    trace_t_.push_back(r.t_s);
-    trace_cmd_.push_back(r.command_point);
-    trace_tool_.push_back(R_nom_.transpose() * (r.feedback_mm.head<2>() - t_nom_));
-    trace_err_.push_back(e);
+    trace_.push({r.t_s, r.command_point, R_nom_.transpose() * (r.feedback_mm.head<2>() - t_nom_), e});
   }
   if (r.fault != previous_fault_ && r.fault != FaultCode::None) faults_.push_back({r.t_s, r.cycle_t_s, totals_.rows, r.fault});
   previous_fault_ = r.fault;
@@ -130,10 +127,13 @@ RecordingTotals JobRecording::totals() const {
 void JobRecording::trace(std::vector<double>* t_s, std::vector<Vec2>* command, std::vector<Vec2>* tool,
                          std::vector<double>* path_error_mm) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  *t_s = trace_t_;
-  *command = trace_cmd_;
-  *tool = trace_tool_;
-  *path_error_mm = trace_err_;
+  t_s->clear(), command->clear(), tool->clear(), path_error_mm->clear();
+  for (const PathTracePoint& p : trace_.rows()) {
+    t_s->push_back(p.t_s);
+    command->push_back(p.command);
+    tool->push_back(p.tool);
+    path_error_mm->push_back(p.path_error_mm);
+  }
 }
 
 std::vector<FaultEvent> JobRecording::fault_events(uint64_t from, uint64_t* next) const {

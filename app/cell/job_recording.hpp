@@ -11,7 +11,7 @@
 // that was queued before it. dataset.yaml, cam0/ and part.dxf are written by write_header().
 //
 // It also keeps, for the summary and figures, the path error of each commanded point against the
-// true part (simulated cells) and a trace at the SRAM rate.
+// true part (simulated cells) and a trace at the SRAM rate, thinned to a fixed size (BoundedTrace).
 #pragma once
 
 #include <cstdio>
@@ -22,6 +22,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "app/cell/bounded_trace.hpp"
 #include "app/sim/simulation.hpp"
 #include "control/runtime/recorder.hpp"
 #include "vision/camera_model.hpp"
@@ -75,8 +76,12 @@ class JobRecording : public RecordSink {
   std::FILE* truth_ = nullptr;
   mutable std::mutex mutex_;   // guards the totals and trace (recorder thread vs. readers)
   RecordingTotals totals_;
-  std::vector<double> trace_t_, trace_err_;
-  std::vector<Vec2> trace_cmd_, trace_tool_;
+  struct PathTracePoint {
+    double t_s;
+    Vec2 command, tool;
+    double path_error_mm;
+  };
+  BoundedTrace<PathTracePoint> trace_;   // SRAM-rate, evenly thinned to a fixed size
   std::vector<FaultEvent> faults_;
   FaultCode previous_fault_ = FaultCode::None;
   Mat2 R_nom_ = Mat2::Identity();

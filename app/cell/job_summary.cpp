@@ -58,7 +58,7 @@ void RunProgress::observe(const SimulationSetup& setup, const TelemetrySnapshot&
     row.path_error_mm = std::nan("");
     row.force_N = e.last_force_N;
     row.observations = e.observations;
-    trace.push_back(row);
+    trace.push(row);
   }
   static const double kFractions[] = {0.1, 0.3, 0.6, 1.0};
   if (next_snapshot < 4 && t.path_size > 0 && t.progress >= kFractions[next_snapshot] - 1e-9) {
@@ -146,7 +146,7 @@ void write_job_figures(const JobReportInput& in, const std::string& out_dir) {
   const SimulationSetup& setup = in.setup;
   RunResult sram, nominal;
   sram.sram = true;
-  sram.trace = in.progress.trace;
+  sram.trace = in.progress.trace.rows();
   sram.snapshots = in.progress.snapshots;
   std::vector<Vec2> command, tool;
   std::vector<double> t, err;

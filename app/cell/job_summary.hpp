@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cell/bounded_trace.hpp"
 #include "app/cell/job_recording.hpp"
 #include "app/cell/job_runner.hpp"
 #include "app/sim/simulation.hpp"
@@ -15,7 +16,7 @@ namespace sram::app {
 
 /// The SRAM-rate trace the job thread collects while the loop runs (from the snapshots it reads).
 struct RunProgress {
-  std::vector<TraceRow> trace;
+  BoundedTrace<TraceRow> trace;           // SRAM-rate rows, evenly thinned to a fixed size
   std::vector<RunSnapshot> snapshots;     // tool centre in the nominal part frame
   uint64_t last_updates = 0;
   size_t next_snapshot = 0;
