@@ -27,6 +27,29 @@ bool finite_all(const double* v, int n) {
 
 }  // namespace
 
+CameraModel calibrated_camera(const CalibrationResult& r, const std::string& name,
+                              const std::vector<std::string>& view_names, const TableExtrinsics* table) {
+  CameraModel cam;
+  cam.name = name;
+  cam.width = r.image_size.width;
+  cam.height = r.image_size.height;
+  cam.K = r.K;
+  cam.dist = r.dist;
+  cam.rms_px = r.rms_px;
+  cam.per_view_error_px = r.per_view_error_px;
+  cam.view_names = view_names;
+  if (table) {
+    cam.rvec = table->rvec;
+    cam.tvec_mm = table->tvec_mm;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j) cam.extrinsics_cov(i, j) = 0.5 * (table->cov(i, j) + table->cov(j, i));
+  } else if (!r.rvecs.empty()) {
+    cam.rvec = r.rvecs[0];
+    cam.tvec_mm = r.tvecs_mm[0];
+  }
+  return cam;
+}
+
 void validate_camera(const CameraModel& cam) {
   auto fail = [](const std::string& what) { throw InputError("camera: " + what); };
   if (cam.width <= 0 || cam.height <= 0) fail("image size must be positive");

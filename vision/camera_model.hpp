@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "calib/camera_calibration.hpp"
+
 namespace sram {
 
 struct CameraModel {
@@ -24,6 +26,12 @@ struct CameraModel {
   std::vector<double> per_view_error_px;
   std::vector<std::string> view_names;
 };
+
+/// The camera file of a calibration: intrinsics and per-view errors from `r`, the table
+/// extrinsics and their covariance (symmetrised) from `table`, or, when there is no table image
+/// (table == nullptr), the first view's board pose with no covariance (the caller warns).
+CameraModel calibrated_camera(const CalibrationResult& r, const std::string& name,
+                              const std::vector<std::string>& view_names, const TableExtrinsics* table);
 
 /// Throws InputError("camera: <what>") unless the model is usable: sizes > 0, finite values,
 /// fx, fy > 0, principal point inside the image, K's last row (0 0 1), and the table in front of

@@ -100,33 +100,23 @@ void add_camera(CLI::App& cal) {
     }
     const CalibrationResult r =
         calibrate_camera(images, names, board, a->square, a->fix_aspect ? cv::CALIB_FIX_ASPECT_RATIO : 0);
+    std::vector<std::string> view_names;
+    for (const auto& n : names) view_names.push_back(file_name(n));
     CameraModel cam;
-    cam.name = a->name;
-    cam.width = r.image_size.width;
-    cam.height = r.image_size.height;
-    cam.K = r.K;
-    cam.dist = r.dist;
-    cam.rms_px = r.rms_px;
-    cam.per_view_error_px = r.per_view_error_px;
-    for (const auto& n : names) cam.view_names.push_back(file_name(n));
     if (!a->table.empty()) {
       if (!std::filesystem::is_regular_file(a->table)) throw InputError(located(a->table, 0, "no such file"));
       const cv::Mat t = cv::imread(a->table, cv::IMREAD_GRAYSCALE);
       if (t.empty()) throw InputError(located(a->table, 0, "cannot read image (missing file or not an image)"));
       if (t.size() != r.image_size) throw InputError(located(a->table, 0, "image size differs from the calibration images'"));
       const TableExtrinsics e = table_extrinsics(t, a->table, board, a->square, r.K, r.dist);
-      cam.rvec = e.rvec;
-      cam.tvec_mm = e.tvec_mm;
-      for (int i = 0; i < 6; ++i)
-        for (int j = 0; j < 6; ++j) cam.extrinsics_cov(i, j) = 0.5 * (e.cov(i, j) + e.cov(j, i));
+      cam = calibrated_camera(r, a->name, view_names, &e);
       std::printf("table extrinsics from %s: reprojection RMS %.4f px, 1-sigma rvec %.2e %.2e %.2e rad, "
                   "tvec %.4f %.4f %.4f mm\n",
                   a->table.c_str(), e.rms_px, std::sqrt(e.cov(0, 0)), std::sqrt(e.cov(1, 1)), std::sqrt(e.cov(2, 2)),
                   std::sqrt(e.cov(3, 3)), std::sqrt(e.cov(4, 4)), std::sqrt(e.cov(5, 5)));
     } else {
       // The file format needs a table; without --table the first view's board stands for it.
-      cam.rvec = r.rvecs[0];
-      cam.tvec_mm = r.tvecs_mm[0];
+      cam = calibrated_camera(r, a->name, view_names, nullptr);
       std::fprintf(stderr, "sram: warning: no --table image: table_extrinsics are the board pose in %s\n",
                    names[0].c_str());
     }

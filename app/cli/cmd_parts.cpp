@@ -5,6 +5,7 @@
 #include "app/cli/commands.hpp"
 #include "app/cli/validators.hpp"
 #include "app/io/part_loader.hpp"
+#include "app/report/parts_report.hpp"
 
 namespace sram::app {
 
@@ -23,33 +24,8 @@ void add_parts_command(CLI::App& app) {
   cmd->callback([args] {
     const LoadedDrawing d = load_drawing(args->dxf, args->tolerance_mm);
     const auto& parts = d.found.parts;
-    nlohmann::json j;
+    nlohmann::json j = drawing_json(d);
     j["file"] = args->dxf;
-    j["insunits"] = d.drawing.insunits;
-    j["mm_per_unit"] = d.drawing.mm_per_unit;
-    j["entities"] = d.drawing.entity_counts;
-    j["parts"] = nlohmann::json::array();
-    for (size_t i = 0; i < parts.size(); ++i) {
-      const Part& p = parts[i];
-      const auto [lo, hi] = bounding_box(p.outer);
-      double holes_area = 0.0;
-      for (const Loop& h : p.holes) holes_area += std::abs(signed_area(h));
-      nlohmann::json pj;
-      pj["index"] = i;
-      pj["primitives"] = p.outer.size();
-      pj["holes"] = p.holes.size();
-      pj["bbox_min_mm"] = {lo.x(), lo.y()};
-      pj["bbox_max_mm"] = {hi.x(), hi.y()};
-      pj["perimeter_mm"] = perimeter(p.outer);
-      pj["area_mm2"] = signed_area(p.outer);  // enclosed by the outer loop
-      pj["net_area_mm2"] = signed_area(p.outer) - holes_area;
-      pj["closed"] = d.found.problems[i].empty();
-      pj["problems"] = d.found.problems[i];
-      j["parts"].push_back(pj);
-    }
-    std::vector<std::string> warnings = d.drawing.warnings;
-    warnings.insert(warnings.end(), d.found.warnings.begin(), d.found.warnings.end());
-    j["warnings"] = warnings;
     if (args->json) {
       std::printf("%s\n", j.dump(2).c_str());
       return;
@@ -65,7 +41,7 @@ void add_parts_command(CLI::App& app) {
                   pj["bbox_max_mm"][1].get<double>(), pj["perimeter_mm"].get<double>(),
                   pj["area_mm2"].get<double>(), pj["closed"].get<bool>() ? "" : "  NOT CLOSED (see warnings)");
     }
-    for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    for (const auto& w : j["warnings"]) std::fprintf(stderr, "warning: %s\n", w.get<std::string>().c_str());
     for (size_t i = 0; i < parts.size(); ++i)
       for (const auto& pr : d.found.problems[i]) std::fprintf(stderr, "warning: part %zu: %s\n", i, pr.c_str());
   });

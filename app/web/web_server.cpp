@@ -1,6 +1,7 @@
 #include "app/web/web_server.hpp"
 
 #include <arpa/inet.h>
+#include <cmath>
 
 #include <filesystem>
 #include <fstream>
@@ -646,25 +647,17 @@ void WebServer::routes() {
     const bool fix = req.get_param_value("fix_aspect_ratio") == "1";
     const CalibrationResult r = calibrate_camera(images, names, cv::Size(cols, rows), square, fix ? cv::CALIB_FIX_ASPECT_RATIO : 0);
     CameraModel cam;
-    cam.name = "web-calibration";
-    cam.width = r.image_size.width;
-    cam.height = r.image_size.height;
-    cam.K = r.K;
-    cam.dist = r.dist;
-    cam.rms_px = r.rms_px;
-    cam.per_view_error_px = r.per_view_error_px;
-    cam.view_names = names;
     json j;
     if (!table.empty()) {
       if (table.size() != r.image_size) throw FieldErrors("table", table_name + ": size differs from the views'");
       const TableExtrinsics e = table_extrinsics(table, table_name, cv::Size(cols, rows), square, r.K, r.dist);
-      cam.rvec = e.rvec;
-      cam.tvec_mm = e.tvec_mm;
+      cam = calibrated_camera(r, "web-calibration", names, &e);
       j["table_extrinsics"] = {{"rvec", {e.rvec[0], e.rvec[1], e.rvec[2]}}, {"tvec_mm", {e.tvec_mm[0], e.tvec_mm[1], e.tvec_mm[2]}},
-                               {"rms_px", e.rms_px}, {"image", table_name}};
+                               {"rms_px", e.rms_px}, {"image", table_name},
+                               {"sigma", {std::sqrt(e.cov(0, 0)), std::sqrt(e.cov(1, 1)), std::sqrt(e.cov(2, 2)),
+                                          std::sqrt(e.cov(3, 3)), std::sqrt(e.cov(4, 4)), std::sqrt(e.cov(5, 5))}}};
     } else {
-      cam.rvec = r.rvecs[0];
-      cam.tvec_mm = r.tvecs_mm[0];
+      cam = calibrated_camera(r, "web-calibration", names, nullptr);
       j["warnings"] = {"no table image: table_extrinsics are the board pose in " + names[0]};
     }
     const std::string out = config_.work_dir + "/calib/CAMERA.yaml";

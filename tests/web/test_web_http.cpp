@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "app/io/camera_yaml.hpp"
 #include "app/web/auth.hpp"
 #include "app/web/runtime_cell.hpp"
 #include "app/web/store.hpp"
@@ -580,4 +581,48 @@ TEST_F(Fixture, WebFuzzRegressionsGetAClearAnswer) {
     ++n;
   }
   EXPECT_GE(n, 1);
+}
+
+// Camera calibration from uploaded chessboard images (OpenCV's own left*.jpg, 9x6, 25 mm): the
+// same RMS as OpenCV's result file and as `sram calibrate camera`, one error per view, and, with a
+// table image, a CAMERA.yaml whose table extrinsics carry their covariance (locate's P uses it).
+// An operator may not calibrate.
+TEST_F(Fixture, CameraCalibrationFromUploadedChessboards) {
+  start(true);
+  const auto op = login("olga", "operator-password");
+  const auto eng = login("erik", "engineer-password");
+  httplib::MultipartFormDataItems items;
+  int views = 0;
+  for (int i = 1; i <= 14; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "left%02d.jpg", i);
+    const fs::path f = fs::path(SRAM_SHARED_DIR) / "data/calib" / name;
+    if (!fs::exists(f)) continue;  // OpenCV's set has no left10.jpg
+    std::ifstream in(f, std::ios::binary);
+    items.push_back({"views", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), name,
+                     "image/jpeg"});
+    ++views;
+  }
+  ASSERT_EQ(views, 13);
+  items.push_back({"table", items[0].content, "table.jpg", "image/jpeg"});
+  const std::string q = "/api/calibration/camera?board=9x6&square=25&fix_aspect_ratio=1";
+  auto c = client();
+  auto refused = c.Post(q.c_str(), {{"Cookie", op.first}, {"X-CSRF-Token", op.second}}, items);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 403) << refused->body;
+  auto r = c.Post(q.c_str(), {{"Cookie", eng.first}, {"X-CSRF-Token", eng.second}}, items);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json j = json::parse(r->body);
+  EXPECT_NEAR(j["rms_px"].get<double>(), 0.3926, 1e-3);  // left_intrinsics.yml: 0.39259
+  ASSERT_EQ(j["views"].size(), 13u);
+  EXPECT_EQ(j["views"][0]["name"], "left01.jpg");
+  EXPECT_NEAR(j["views"][0]["error_px"].get<double>(), 0.193, 0.01);  // OpenCV's per-view error of left01
+  ASSERT_TRUE(j.contains("table_extrinsics"));
+  const sram::CameraModel cam = sram::app::read_camera_yaml((work / "runs" / "calib" / "CAMERA.yaml").string());
+  EXPECT_EQ(cam.width, 640);
+  EXPECT_NEAR(cam.K(0, 0), 535.9157, 0.05);
+  EXPECT_TRUE(cam.has_extrinsics_cov());
+  EXPECT_GT(cam.extrinsics_cov(3, 3), 0.0);
+  EXPECT_NEAR(std::sqrt(cam.extrinsics_cov(3, 3)), j["table_extrinsics"]["sigma"][3].get<double>(), 1e-9);
 }
