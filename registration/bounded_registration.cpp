@@ -62,9 +62,15 @@ void BoundedRegistration::predict_wear() {
   pending_mm_ = 0.0;
   const Vec4 m = prior_mean();
   Mat4 Sigma = inverse_spd(A_);
+  // The folded prior's mean depends on the compliance through dm/dc = -A^-1 B_folded; the
+  // prediction keeps m (and so dm/dc), so B_folded := -A_new dm/dc = A_new A_old^-1 B_folded.
+  // Without this the consider term (H^-1 B)^2 sigma_c^2 grows with every folded chunk while H's
+  // dr information is forgotten (measured: honest sigma_dr 0.23 mm after 20 laps).
+  const Vec4 dm_dc = -(Sigma * B_folded_);
   Sigma(kDr, kDr) += q;
   A_ = inverse_spd(Sigma);
   b_ = A_ * m;
+  B_folded_ = -(A_ * dm_dc);
   Mat4 SigmaI = inverse_spd(I_prior_);
   SigmaI(kDr, kDr) += q;
   I_prior_ = inverse_spd(SigmaI);

@@ -62,6 +62,19 @@ void add_montecarlo_command(CLI::App& app) {
                 j["mean_nees"].is_null() ? std::nan("") : j["mean_nees"].get<double>(), j["nees_interval_95"][0].get<double>(),
                 j["nees_interval_95"][1].get<double>(), j["converged_fraction"].get<double>(),
                 j["path_error_rms_mm"]["nominal"].get<double>(), j["path_error_rms_mm"]["sram"].get<double>(), out.c_str());
+    if (j.contains("gating"))  // issue 12
+      std::printf("innovation gate: rejected per run mean %.1f max %.0f, re-admitted mean %.1f max %.0f\n",
+                  j["gating"]["rejected_per_run"]["mean"].get<double>(), j["gating"]["rejected_per_run"]["max"].get<double>(),
+                  j["gating"]["readmitted_per_run"]["mean"].get<double>(),
+                  j["gating"]["readmitted_per_run"]["max"].get<double>());
+    if (j.contains("wear_tracking")) {
+      const auto& w = j["wear_tracking"];
+      std::printf("dr vs worn tool after lap 1: max |error| mean %.4f max %.4f mm (%d of %d runs <= 0.01), "
+                  "mean NEES(dr) %.2f, NEES %.2f (honest P, means of the runs' means)\n",
+                  w["dr_error_max_mm"]["mean"].get<double>(), w["dr_error_max_mm"]["max"].get<double>(),
+                  w["runs_within_0_01_mm"].get<int>(), j["runs"].get<int>(), w["dr_nees_mean_honest"]["mean"].get<double>(),
+                  w["nees_mean_honest"]["mean"].get<double>());
+    }
   });
 }
 

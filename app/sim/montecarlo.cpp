@@ -56,6 +56,18 @@ std::vector<MonteCarloRun> run_montecarlo(const Scenario& s, const Part& part, i
         run.converged = converged(run.error);
         run.path_error_rms_nominal_mm = r.nominal.path_error_rms_mm;
         run.path_error_rms_sram_mm = r.sram.path_error_rms_mm;
+        run.gated = gate_config(si).enabled();
+        run.gate_tested = r.sram.gate.tested;
+        run.gate_rejected = r.sram.gate.rejected;
+        run.gate_readmitted = r.sram.gate.readmitted;
+        const size_t nt = r.sram.dr_tracking_count;
+        run.worn = r.sram.tool_wear_mm > 0.0 && nt > 0;
+        if (run.worn) {
+          run.dr_tracking_max_mm = r.sram.dr_tracking_max_mm;
+          run.dr_tracking_rms_mm = std::sqrt(r.sram.dr_tracking_sq_ / nt);
+          run.dr_nees_mean_honest = r.sram.dr_tracking_nees_honest_sum / nt;
+          run.nees_mean_honest = r.sram.tracking_nees_sum / nt;
+        }
         const size_t d = ++done;
         if (show_progress) {
           std::lock_guard<std::mutex> lock(print_mutex);
@@ -89,7 +101,7 @@ std::pair<double, double> nees_interval_95(int n, int dim) {
 namespace {
 
 nlohmann::json run_json(const MonteCarloRun& r) {
-  return {{"index", r.index},
+  nlohmann::json j = {{"index", r.index},
           {"seed", r.seed},
           {"rho_true", rho_json(r.rho_true)},
           {"rho_final", rho_json(r.rho_final)},
@@ -97,6 +109,14 @@ nlohmann::json run_json(const MonteCarloRun& r) {
           {"nees_final", number_json(r.nees)},
           {"converged", r.converged},
           {"path_error_rms_mm", {{"nominal", r.path_error_rms_nominal_mm}, {"sram", r.path_error_rms_sram_mm}}}};
+  // issue 12 (only when on, so other studies' records stay as they were)
+  if (r.gated) j["gating"] = {{"tested", r.gate_tested}, {"rejected", r.gate_rejected}, {"readmitted", r.gate_readmitted}};
+  if (r.worn)
+    j["wear_tracking"] = {{"dr_error_max_mm", number_json(r.dr_tracking_max_mm)},
+                          {"dr_error_rms_mm", number_json(r.dr_tracking_rms_mm)},
+                          {"dr_nees_mean_honest", number_json(r.dr_nees_mean_honest)},
+                          {"nees_mean_honest", number_json(r.nees_mean_honest)}};
+  return j;
 }
 
 double median(std::vector<double> v) {
@@ -136,6 +156,35 @@ nlohmann::json aggregate(const nlohmann::json& runs) {
   j["nees_interval_95"] = {lo, hi};
   j["converged_fraction"] = n ? static_cast<double>(converged) / n : 0.0;
   j["path_error_rms_mm"] = {{"nominal", median(nominal)}, {"sram", median(sram)}};
+  // issue 12: per-run gate counts and wear tracking, when every run has them.
+  auto all_have = [&](const char* key) {
+    if (!n) return false;
+    for (const auto& r : runs)
+      if (!r.contains(key)) return false;
+    return true;
+  };
+  auto mean_max = [&](const char* key, const char* field) {
+    double sum = 0, mx = -INFINITY;
+    for (const auto& r : runs) {
+      const double v = r.at(key).at(field).get<double>();
+      sum += v;
+      mx = std::max(mx, v);
+    }
+    return nlohmann::json{{"mean", sum / n}, {"max", mx}};
+  };
+  if (all_have("gating"))
+    j["gating"] = {{"rejected_per_run", mean_max("gating", "rejected")},
+                   {"readmitted_per_run", mean_max("gating", "readmitted")},
+                   {"tested_per_run", mean_max("gating", "tested")}};
+  if (all_have("wear_tracking")) {
+    size_t within = 0;
+    for (const auto& r : runs) within += r.at("wear_tracking").at("dr_error_max_mm").get<double>() <= 0.01 ? 1 : 0;
+    j["wear_tracking"] = {{"dr_error_max_mm", mean_max("wear_tracking", "dr_error_max_mm")},
+                          {"dr_error_rms_mm", mean_max("wear_tracking", "dr_error_rms_mm")},
+                          {"dr_nees_mean_honest", mean_max("wear_tracking", "dr_nees_mean_honest")},
+                          {"nees_mean_honest", mean_max("wear_tracking", "nees_mean_honest")},
+                          {"runs_within_0_01_mm", within}};
+  }
   return j;
 }
 

@@ -18,6 +18,12 @@ struct MonteCarloRun {
   double nees = 0;
   bool converged = false;
   double path_error_rms_nominal_mm = 0, path_error_rms_sram_mm = 0;
+  // issue 12: the innovation gate's counts (when sram.gate_probability is set) and, with tool
+  // wear, dr against the worn radius at every update after the first lap (simulate's wear_tracking).
+  bool gated = false;
+  uint64_t gate_tested = 0, gate_rejected = 0, gate_readmitted = 0;
+  bool worn = false;
+  double dr_tracking_max_mm = 0, dr_tracking_rms_mm = 0, dr_nees_mean_honest = 0, nees_mean_honest = 0;
 };
 
 /// Runs the runs of shard k of m (1-based; k = m = 1: all) of an N-run study, on `jobs` threads.

@@ -124,7 +124,9 @@ nlohmann::json summary_json(const SimulationReport& r) {
           {"updates_after_first_lap", n},
           {"dr_error_max_mm", n ? number_json(r.sram.dr_tracking_max_mm) : json(nullptr)},
           {"dr_error_rms_mm", n ? number_json(std::sqrt(r.sram.dr_tracking_sq_ / n)) : json(nullptr)},
-          {"dr_nees_mean", n ? number_json(r.sram.dr_tracking_nees_sum / n) : json(nullptr)}};
+          {"dr_nees_mean", n ? number_json(r.sram.dr_tracking_nees_sum / n) : json(nullptr)},
+          {"dr_nees_mean_honest", n ? number_json(r.sram.dr_tracking_nees_honest_sum / n) : json(nullptr)},
+          {"nees_mean_honest", n ? number_json(r.sram.tracking_nees_sum / n) : json(nullptr)}};
     }
   }
   if (r.sram.burred) {
@@ -150,9 +152,10 @@ nlohmann::json summary_json(const SimulationReport& r) {
 std::string trace_csv(const SimulationReport& r) {
   std::ostringstream out;
   const bool gated = gate_config(r.setup.scenario).enabled();  // issue 12: two more columns
+  const bool worn = r.sram.tool_wear_mm > 0.0;  // issue 12: the true worn dr and the honest sigma_dr
   out << "t_s,dx_mm,dy_mm,theta_deg,dr_mm,sigma_dx_mm,sigma_dy_mm,sigma_theta_deg,sigma_dr_mm,"
          "sigma_a_mm,gamma_a,path_error_nominal_mm,path_error_sram_mm,force_N,observations"
-      << (gated ? ",gate_rejected,gate_readmitted\n" : "\n");
+      << (gated ? ",gate_rejected,gate_readmitted" : "") << (worn ? ",dr_true_mm,sigma_dr_honest_mm\n" : "\n");
   out.precision(9);
   const size_t n = std::min(r.sram.trace.size(), r.nominal.trace.size());
   for (size_t i = 0; i < n; ++i) {
@@ -165,6 +168,7 @@ std::string trace_csv(const SimulationReport& r) {
     out << ',' << row.sigma_a_mm << ',' << row.gamma_a << ',' << csv_number(r.nominal.trace[i].path_error_mm) << ','
         << csv_number(row.path_error_mm) << ',' << row.force_N << ',' << row.observations;
     if (gated) out << ',' << row.gate_rejected << ',' << row.gate_readmitted;
+    if (worn) out << ',' << row.dr_true_mm << ',' << row.sigma_dr_honest_mm;
     out << '\n';
   }
   return out.str();
@@ -243,8 +247,11 @@ std::string summary_table(const nlohmann::json& j) {
   if (j.contains("tool_wear_mm")) {
     if (j.contains("wear_tracking") && !j["wear_tracking"]["dr_error_max_mm"].is_null()) {
       const auto& w = j["wear_tracking"];
-      std::snprintf(buf, sizeof buf, "  dr vs worn tool after lap 1: max |error| %.4f mm, rms %.4f mm, mean NEES(dr) %.2f (%zu updates)\n",
+      std::snprintf(buf, sizeof buf,
+                    "  dr vs worn tool after lap 1: max |error| %.4f mm, rms %.4f mm, mean NEES(dr) %.2f Eq. 17 / %.2f honest, "
+                    "NEES %.2f (%zu updates)\n",
                     w["dr_error_max_mm"].get<double>(), w["dr_error_rms_mm"].get<double>(), w["dr_nees_mean"].get<double>(),
+                    w["dr_nees_mean_honest"].get<double>(), w["nees_mean_honest"].get<double>(),
                     w["updates_after_first_lap"].get<size_t>());
       out += buf;
     }

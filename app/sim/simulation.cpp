@@ -5,6 +5,8 @@
 #include <array>
 #include <random>
 
+#include <Eigen/Cholesky>
+
 #include "contact/contact_force.hpp"
 #include "contact/point_accumulator.hpp"
 #include "control/admittance.hpp"
@@ -161,6 +163,7 @@ JobSpec job_spec(const SimulationSetup& setup, bool sram) {
   c.estimate_period_s = steps * (1.0 / s.controller_rate_hz);
   c.rho_seed = setup.rho_seed;
   c.P_seed = setup.P_seed;
+  c.follow_radius_change = wear_sigma(s) > 0.0;  // issue 12: the estimator models wear
   c.contact_threshold_N = s.contact_threshold_N;
   // issue 12: process control (modulation.*; the spring acts in SRAM runs only)
   c.feed.enabled = s.feed_modulation;
@@ -291,12 +294,20 @@ class SimulationSink : public RecordSink {
       r_.trace.push_back(tr);
       // The true radius offset now (the tool wears): how well dr tracks it after the first lap.
       const double dr_true = setup_.rho_true[kDr] - cell_.world().tool_wear_mm();
+      r_.trace.back().dr_true_mm = dr_true;
+      r_.trace.back().sigma_dr_honest_mm = options_.sram ? std::sqrt(std::max(0.0, estimate_.P(kDr, kDr))) : 0.0;
       if (options_.sram && cell_.world().machined_mm() >= lap_mm_ && estimate_.updates > 0) {
         const double e = std::abs(rho[kDr] - dr_true);
         r_.dr_tracking_max_mm = std::max(r_.dr_tracking_max_mm, e);
         r_.dr_tracking_sq_ += e * e;
         const double s_dr = tr.sigma[kDr];
         if (s_dr > 0) r_.dr_tracking_nees_sum += e * e / (s_dr * s_dr);
+        const double p_dr = estimate_.P(kDr, kDr);
+        if (p_dr > 0) r_.dr_tracking_nees_honest_sum += e * e / p_dr;
+        Vec4 err = rho - setup_.rho_true;
+        err[kDr] = rho[kDr] - dr_true;
+        const Eigen::LDLT<Mat4> ldlt(estimate_.P);
+        if (ldlt.info() == Eigen::Success) r_.tracking_nees_sum += err.dot(ldlt.solve(err));
         ++r_.dr_tracking_count;
       }
       r_.dr_true_final_mm = dr_true;

@@ -90,6 +90,8 @@ struct TraceRow {
   double force_N;        // filtered measured force of the last observation (0: none)
   size_t observations;
   uint64_t gate_rejected = 0, gate_readmitted = 0;  // issue 12: totals so far
+  double dr_true_mm = 0;       // issue 12: the true (worn) dr at this update
+  double sigma_dr_honest_mm = 0;  // issue 12: sqrt(P_dr) of the honest covariance
 };
 
 struct RunSnapshot {
@@ -127,6 +129,8 @@ struct RunResult {
   // with the estimate's own sigma_dr).
   double dr_true_final_mm = 0;
   double dr_tracking_max_mm = 0, dr_tracking_sq_ = 0, dr_tracking_nees_sum = 0;
+  // The same with the honest covariance, and the full-state NEES (honest P, truth with the worn dr).
+  double dr_tracking_nees_honest_sum = 0, tracking_nees_sum = 0;
   size_t dr_tracking_count = 0;
   // issue 12: per observation, the innovation gate's NIS (-1: not tested) and verdict
   // (GateVerdict; rejected ones are in observation_log but not in the estimator).

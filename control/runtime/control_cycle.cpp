@@ -236,9 +236,11 @@ void ControlCycle::command(int64_t now_ns, int64_t schedule_ns) {
       point = corrected.point;
       axis = corrected.normal;
       const Vec4 grad_a = admittance_axis_gradient(rho_path_, sample.p, sample.u_n);
-      a_dot_cor_ = grad_a.dot(rho_dot_);  // Eq. 12
       sigma_a_ = std::sqrt(std::max(0.0, admittance_variance(grad_a, P_)));
       gamma_ = admittance_gain(sigma_a_, config_.gain);
+      a_dot_cor_ = grad_a.dot(rho_dot_);  // Eq. 12
+      // issue 12: a radius change the damped admittance has not followed reaches the path.
+      if (config_.follow_radius_change) a_dot_cor_ -= (1.0 - gamma_) * grad_a[kDr] * rho_dot_[kDr];
       if (!spring_steps_.empty()) {
         // issue 12: virtual-spring modulation, used by the next ingest's admittance step.
         spring_level_ = spring_level(config_.spring, spring_stiffness(config_.spring, sigma_a_));

@@ -58,6 +58,12 @@ struct ControlCycleConfig {
   bool sram = true;                    // false: plain admittance (Eq. 2), path not corrected
   double estimate_period_s = 0.04;     // a new estimate is ramped in over this time (Eq. 12)
   Vec4 rho_seed = Vec4::Zero();        // path state before the first estimate
+  /// issue 12 (tool wear): the dr part of Eq. 12's a_dot_cor is weighted by gamma_a. Eq. 19
+  /// moves the admittance offset back by every change of the corrected path, so that what the
+  /// admittance has already found is not counted twice; once gamma_a is 0 the admittance finds
+  /// nothing more, and a wearing tool's dr estimate would be cancelled and never reach the path
+  /// (measured: force 3 -> 1.1 N over 0.1 mm of wear, then no contacts). Off: Eq. 12 as written.
+  bool follow_radius_change = false;
   Mat4 P_seed = Mat4::Identity();      // Eq. 17 covariance before the first estimate
   PlanarPose part_in_table;            // identity in the simulation (it runs in the part frame)
   double tool_z_mm = 0.0;              // commanded z (the plane of the edge)

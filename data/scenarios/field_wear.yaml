@@ -38,8 +38,14 @@ sram:
   contact_model: exact
   filter_cutoff_hz: 15
   contact_threshold_N: 1.0
+  wear_rate_mm_per_m: 0.0083  # the wear the process is expected to do: dr is a random walk (issue 12)
 path:
   laps: 20                    # full laps (then process.overlap_mm more)
 camera:
   file: ../cameras/overhead.yaml
+probe:
+  enabled: true               # compliance identification: removes the 20% stiffness error's dr bias
+  forces_N: [1.5, 6.0]
+  settle_s: 0.3
+  hold_s: 2.0
 seed: 1

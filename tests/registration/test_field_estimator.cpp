@@ -197,6 +197,37 @@ TEST(BoundedWear, RandomWalkTracksALinearWearWithConsistentNees) {
   EXPECT_GT(std::abs(frozen.final_error), 0.03);
 }
 
+// The stiffness consider term with the wear state: the random walk forgets what old contacts said
+// about dr, and must forget their share of the compliance sensitivity B with it (B_folded is
+// carried as A_new A_old^-1 B_folded). Otherwise H^-1 B grows with the folded length and the
+// honest sigma_dr with it (measured before: 0.23 mm after 20 laps of field_wear.yaml). With a
+// compliance relative sigma of 0.2 at 3 N the consider term alone is 3 N * 0.05 mm/N * 0.2 =
+// 0.030 mm; Eq. 17's part is 0.0036 mm.
+TEST(BoundedWear, ConsiderTermStaysTheSizeOfOneContactsSensitivity) {
+  const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
+  FieldJob fj{clean_job(3), 0.05, -1, 0.0};
+  const size_t n = 6000;
+  const auto obs = field_observations(model->contour(), fj, n);
+  RegistrationConfig c = exact_config(fj.base);
+  c.stiffness_rel_sigma = 0.2;
+  BoundedConfig bc;
+  bc.wear_sigma_mm_per_sqrt_m = wear_sigma_from_rate(0.1 / 12.0, 1250.0 / 0.01);
+  BoundedRegistration est(model, c, bc);
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0) est.advance((obs[i].p_t - obs[i - 1].p_t).norm());
+    est.add(obs[i]);
+    if ((i + 1) % 5 == 0) est.update();
+  }
+  const double s17 = std::sqrt(est.covariance()(kDr, kDr));
+  const double honest = std::sqrt(est.honest_covariance()(kDr, kDr));
+  const double consider = std::sqrt(honest * honest - s17 * s17);
+  std::printf("wear + consider: sigma_dr Eq. 17 %.4f, honest %.4f mm (consider part %.4f, expected ~0.030)\n", s17,
+              honest, consider);
+  EXPECT_LT(s17, 0.006);
+  EXPECT_GT(consider, 0.02);
+  EXPECT_LT(consider, 0.04);
+}
+
 TEST(BoundedWear, ZeroSigmaIsBitIdenticalAndNoWearIsUnbiased) {
   const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
   const testing::SyntheticJob job = clean_job(2);
