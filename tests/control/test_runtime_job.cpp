@@ -4,6 +4,7 @@
 // drops, bounded in time).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cmath>
 #include <vector>
 
@@ -265,6 +266,55 @@ TEST(ControlCycle, AResumedToolOffTheEdgeReapproachesWithoutAContactLostHold) {
   // (without the grace it would come in 101-200).
   EXPECT_EQ(cycles_to_contact_lost_after_resume(0.1, &regained), 300u);
   EXPECT_FALSE(regained);
+}
+
+// issue 12 (tool wear): a confident estimate (gamma_a = 0) whose dr drops by 0.05 mm, as a wearing
+// tool's does. Eq. 19's a_dot_cor moves the admittance offset back by the path's change, so as
+// written the tool stays where it was; with follow_radius_change the dr part is weighted by
+// gamma_a and the commanded tool centre moves 0.05 mm towards the edge. The pose part is untouched.
+double commanded_offset_after(bool follow, double dr_step_mm) {
+  TestJob j = make_job(2);
+  j.spec.cycle.follow_radius_change = follow;
+  SimCell cell(j.truth, j.cell);
+  LatestValue<EstimateSnapshot> est;
+  ControlCycle cycle(j.spec.path, j.spec.cycle, cell.robot(), cell.force_sensor(), {nullptr, nullptr, &est, nullptr});
+  EstimateSnapshot e;
+  e.rho = j.rho_true;
+  e.P_eq17 = Mat4::Identity() * 1e-12;  // sigma_a << sigma_a_min: gamma_a = 0
+  e.P = e.P_eq17;
+  int64_t t = 0;
+  auto offset = [&] {  // commanded tool centre along the planned normal, relative to the plan
+    const RecordRow& r = cycle.last_row();
+    return (r.command_point - r.path_point).dot(r.path_normal) + r.a_mm * r.command_normal.dot(r.path_normal);
+  };
+  auto run = [&](int cycles) {
+    for (int i = 0; i < cycles; ++i, t += 1000000) {
+      if (i % 40 == 0) {
+        ++e.updates;
+        e.published_ns = t;
+        est.write(e);
+      }
+      cycle.step(t);
+      cell.step(t, cycle);
+    }
+  };
+  run(1500);
+  const Vec2 n0 = cycle.last_row().path_normal;
+  EXPECT_EQ(cycle.last_row().gamma_a, 0.0);
+  e.rho[kDr] += dr_step_mm;
+  run(200);
+  EXPECT_LT((cycle.last_row().path_normal - n0).norm(), 1e-9);  // still on the same side
+  return offset();
+}
+
+TEST(ControlCycle, ADampedAdmittanceFollowsARadiusChangeOnlyWithFollowRadiusChange) {
+  // The same seed with and without the step: the difference is what the step did to the command.
+  const double as_written = commanded_offset_after(false, -0.05) - commanded_offset_after(false, 0.0);
+  const double follow = commanded_offset_after(true, -0.05) - commanded_offset_after(true, 0.0);
+  std::printf("commanded shift after dr -0.05 mm at gamma_a 0: Eq. 12 as written %.5f mm, following %.5f mm\n",
+              as_written, follow);
+  EXPECT_NEAR(as_written, 0.0, 1e-3);
+  EXPECT_NEAR(follow, 0.05, 1e-3);  // dr smaller: the tool centre moves towards the edge (+u_n)
 }
 
 }  // namespace
