@@ -41,9 +41,12 @@
 // Steady state (Kalman-Bucy for a scalar random walk observed at information rate i per mm):
 // P_dr = sqrt(q / i); a real wear drift of w_rate mm/mm is followed with a lag w_rate / sqrt(q i).
 // The lag stays below P_dr^(1/2) (NEES consistent) when q >= (w_rate^4 / i)^(1/3); the app derives
-// sigma_wear from tool.wear_mm_per_m with a factor 8 on that bound (lag 0.21 sigma of the
+// sigma_wear from sram.wear_rate_mm_per_m (the expected wear, not the simulated truth
+// tool.wear_mm_per_m) with a factor 8 on that bound (lag 0.21 sigma of the
 // prediction alone; the window adds w_rate * its mean age), see README. Measured on synthetic
 // contacts (test_registration BoundedWear.*): factor 4 left mean NEES(dr) 1.41, factor 8 1.11.
+// The stiffness consider term's folded sensitivity B is carried through the prediction too
+// (B := A_new A_old^-1 B keeps dm/dc = -A^-1 B), else it outgrows the forgotten dr information.
 // sigma_wear = 0: no prediction is ever made and results are bit-identical to the estimator
 // without wear.
 //
