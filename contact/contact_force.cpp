@@ -7,11 +7,16 @@ namespace sram {
 
 double interference_mm(const CadModel& true_outline, const Vec2& tool_centre,
                        double tool_radius_mm) {
-  const ClosestPoint cp = true_outline.closest_point(tool_centre);
+  return interference_mm(true_outline.contour(), true_outline.closest_point(tool_centre), tool_centre,
+                         tool_radius_mm);
+}
+
+double interference_mm(const Loop& true_outline, const ClosestPoint& cp, const Vec2& tool_centre,
+                       double tool_radius_mm) {
   const double d = cp.distance;
   // From the closest point's local geometry (O(1)) instead of an even-odd pass over every piece;
   // at d = 0 the side does not matter.
-  const bool inside = d > 0.0 && !outside_of_loop(true_outline.contour(), cp, tool_centre);
+  const bool inside = d > 0.0 && !outside_of_loop(true_outline, cp, tool_centre);
   return std::max(0.0, inside ? tool_radius_mm + d : tool_radius_mm - d);
 }
 
@@ -27,9 +32,12 @@ double spindle_noise_N(double t_s, const ContactForceConfig& c, std::mt19937_64&
 }
 
 Vec2 contact_normal(const CadModel& true_outline, const Vec2& tool_centre) {
-  const ClosestPoint cp = true_outline.closest_point(tool_centre);
+  return contact_normal(true_outline.contour(), true_outline.closest_point(tool_centre), tool_centre);
+}
+
+Vec2 contact_normal(const Loop& true_outline, const ClosestPoint& cp, const Vec2& tool_centre) {
   // cp.normal points from the outline towards the centre (outward when the centre is on it).
-  if (cp.distance > 0.0 && !outside_of_loop(true_outline.contour(), cp, tool_centre)) return -cp.normal;
+  if (cp.distance > 0.0 && !outside_of_loop(true_outline, cp, tool_centre)) return -cp.normal;
   return cp.normal;
 }
 

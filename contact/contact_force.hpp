@@ -23,6 +23,9 @@ struct ContactForceConfig {
 /// they do not touch. mm.
 double interference_mm(const CadModel& true_outline, const Vec2& tool_centre, double tool_radius_mm);
 
+/// The same from the tool centre's closest point cp on the outline (cp = closest_point(tool_centre)).
+double interference_mm(const Loop& true_outline, const ClosestPoint& cp, const Vec2& tool_centre,
+                       double tool_radius_mm);
 /// Normal force k_t * interference (N; interference in mm, so / 1000), 0 out of contact.
 double contact_force_N(double interference_mm, double stiffness_N_per_m);
 
@@ -33,6 +36,8 @@ double spindle_noise_N(double t_s, const ContactForceConfig& c, std::mt19937_64&
 /// point) towards the tool centre, i.e. out of the part, also when the centre is inside it.
 /// For a centre exactly on the outline: the outline's outward normal there.
 Vec2 contact_normal(const CadModel& true_outline, const Vec2& tool_centre);
+/// The same from the tool centre's closest point cp on the outline.
+Vec2 contact_normal(const Loop& true_outline, const ClosestPoint& cp, const Vec2& tool_centre);
 
 /// Tangential cutting force on the tool: mu * f_n opposing the feed, along the part of the feed
 /// direction perpendicular to the contact normal (so it leaves -F . u_n = f_n unchanged). N.

@@ -106,8 +106,10 @@ double PointAccumulator::latency_s() const {
 
 std::optional<TimedObservation> PointAccumulator::push(double t_s, const Vec2& p_t, const Vec2& u_n,
                                                        double force_N) {
-  require(std::isfinite(t_s) && p_t.allFinite() && u_n.allFinite() && std::isfinite(force_N),
-          "non-finite sample at t = " + std::to_string(t_s) + " s");
+  // The message is only made on failure: formatting it every sample allocated in the control
+  // loop and cost more than the rest of push() (13% of a simulation's CPU time).
+  if (!(std::isfinite(t_s) && p_t.allFinite() && u_n.allFinite() && std::isfinite(force_N)))
+    require(false, "non-finite sample at t = " + std::to_string(t_s) + " s");
   const size_t size = ring_.size();
   // Drop the sample leaving the running mean before it is overwritten.
   const size_t leaving = (head_ + 1 + size - contact_window_) % size;

@@ -17,7 +17,8 @@ Vec2 on_circle(const Vec2& c, double r, double angle) {
 // when the angle is not on the arc.
 double arc_fraction(const Primitive& p, double angle) {
   double d = (p.sweep_rad >= 0.0) ? angle - p.start_rad : p.start_rad - angle;
-  d = std::fmod(d, kTwoPi);
+  // fmod(d, 2 pi) is d itself for |d| < 2 pi (exact), the usual case: skip the call.
+  if (!(std::abs(d) < kTwoPi)) d = std::fmod(d, kTwoPi);
   if (d < 0.0) d += kTwoPi;
   const double sweep = std::abs(p.sweep_rad);
   if (d <= sweep) return sweep > 0.0 ? d / sweep : 0.0;
@@ -177,7 +178,9 @@ Vec2 closest_point(const Feature& f, const Vec2& q) {
 
 namespace {
 
-ClosestPoint at_vertex(const Vec2& v, const Vec2& q, const Vec2& curve_normal, double s) {
+// curve_normal() is only evaluated for q on the vertex (an arc's costs a sin and a cos).
+template <class CurveNormal>
+ClosestPoint at_vertex(const Vec2& v, const Vec2& q, const CurveNormal& curve_normal, double s) {
   ClosestPoint cp;
   cp.point = v;
   cp.s = s;
@@ -185,7 +188,7 @@ ClosestPoint at_vertex(const Vec2& v, const Vec2& q, const Vec2& curve_normal, d
   cp.feature.p = v;
   const Vec2 d = q - v;
   cp.distance = d.norm();
-  cp.normal = cp.distance > 0.0 ? Vec2(d / cp.distance) : curve_normal;
+  cp.normal = cp.distance > 0.0 ? Vec2(d / cp.distance) : Vec2(curve_normal());
   return cp;
 }
 
@@ -200,8 +203,9 @@ ClosestPoint closest_point(const Primitive& p, const Vec2& q) {
     const double len2 = ab.squaredNorm();
     const Vec2 t = len2 > 0.0 ? Vec2(ab / std::sqrt(len2)) : Vec2::UnitX();
     const double s = len2 > 0.0 ? (q - p.a).dot(ab) / len2 : 0.0;
-    if (s <= 0.0) return at_vertex(p.a, q, right_of(t), 0.0);
-    if (s >= 1.0) return at_vertex(p.b, q, right_of(t), 1.0);
+    const auto normal = [&t] { return right_of(t); };
+    if (s <= 0.0) return at_vertex(p.a, q, normal, 0.0);
+    if (s >= 1.0) return at_vertex(p.b, q, normal, 1.0);
     ClosestPoint cp;
     cp.s = s;
     cp.point = p.a + s * ab;
@@ -232,8 +236,8 @@ ClosestPoint closest_point(const Primitive& p, const Vec2& q) {
   }
   const double da = (q - p.a).squaredNorm();
   const double db = (q - p.b).squaredNorm();
-  return da <= db ? at_vertex(p.a, q, right_of(tangent_at(p, 0.0)), 0.0)
-                  : at_vertex(p.b, q, right_of(tangent_at(p, 1.0)), 1.0);
+  return da <= db ? at_vertex(p.a, q, [&p] { return right_of(tangent_at(p, 0.0)); }, 0.0)
+                  : at_vertex(p.b, q, [&p] { return right_of(tangent_at(p, 1.0)); }, 1.0);
 }
 
 ClosestPoint closest_point(const Loop& loop, const Vec2& q) {

@@ -74,12 +74,13 @@ void Registration::set_prior(const Vec4& rho0, const Mat4& P0) {
 }
 
 void Registration::add(const Observation& obs) {
-  const std::string where = "observation " + std::to_string(observations_.size() + 1);
+  // (The message's text is only made on failure: add() runs in the estimator's loop.)
+  const auto where = [this] { return "observation " + std::to_string(observations_.size() + 1); };
   if (!obs.p_t.allFinite() || !obs.u_n.allFinite() || !std::isfinite(obs.force_N))
-    throw InputError(located(where, 0, "value is not finite"));
+    throw InputError(located(where(), 0, "value is not finite"));
   const double n = obs.u_n.norm();
   if (std::abs(n - 1.0) > 1e-3)
-    throw InputError(located(where, 0, "normal " + vec_text(obs.u_n) + " is not a unit vector"));
+    throw InputError(located(where(), 0, "normal " + vec_text(obs.u_n) + " is not a unit vector"));
   Observation o = obs;
   o.u_n /= n;  // exactly unit, so that both contact models see the same direction
   observations_.push_back(o);
@@ -137,68 +138,97 @@ void Registration::full_match(const Vec2& q, Match* mt) const {
   mt->safe2 = safe_radius2(loop[a], cp, q, other1);
 }
 
-void Registration::match(const StateFrame& x, std::vector<Feature>* features, size_t first) const {
+// The query point in the nominal frame (residual.hpp's query_point, inline for the exact model).
+Vec2 Registration::query(const Observation& obs, const StateFrame& x) const {
+  if (config_.contact_model == ContactModel::Exact) return x.R.transpose() * (obs.p_t - x.rho.head<2>());
+  return query_point(obs, x, config_.tool, config_.contact_model);
+}
+
+Feature Registration::match_one(const Vec2& q, Match* hint) const {
   const Loop& loop = model_->contour();
+  Match& mt = *hint;
+  if (mt.anchor >= 0) {
+    const double moved2 = (q - mt.q_full).squaredNorm();
+    if (moved2 < mt.safe2) return mt.anchor_feature;  // the anchor's feature, without a search (see Match)
+    // Distances are 1-Lipschitz in q: a piece at >= D from q_full is at >= D - moved from q.
+    const double moved = std::sqrt(moved2);
+    const ClosestPoint cp = closest_point(loop[mt.anchor], q);
+    if (cp.distance <= mt.other1 - moved) {  // the anchor alone is provably the closest
+      // Re-centred at q: the bounds taken at q_full, less the move, hold at q.
+      mt.q_full = q;
+      mt.other1 -= moved;
+      mt.other3 -= moved;
+      mt.anchor_feature = cp.feature;
+      mt.safe2 = safe_radius2(loop[mt.anchor], cp, q, mt.other1);
+      return cp.feature;
+    }
+    if (mt.other3 - moved > 0.0) {
+      // The anchor and its neighbours, ties to the lowest index (as the brute force).
+      const int m = static_cast<int>(loop.size()), a = mt.anchor;
+      const int prev = (a + m - 1) % m, next = (a + 1) % m;
+      ClosestPoint best = cp;
+      best.primitive = a;
+      double other1 = mt.other3 - moved;
+      for (int j : {prev, next}) {
+        if (j == a) continue;
+        ClosestPoint cj = closest_point(loop[j], q);
+        other1 = std::min(other1, cj.distance);
+        if (cj.distance < best.distance || (cj.distance == best.distance && j < best.primitive)) {
+          best = cj;
+          best.primitive = j;
+        }
+      }
+      if (best.distance <= mt.other3 - moved) {  // one of the anchor and its neighbours
+        if (best.primitive == a) {  // re-centred at q, other1 now from the neighbours at q
+          mt.q_full = q;
+          mt.other3 -= moved;
+          mt.other1 = other1;
+          mt.anchor_feature = cp.feature;
+          mt.safe2 = safe_radius2(loop[a], cp, q, other1);
+        } else {
+          full_match(q, &mt);  // the contact moved on to a neighbour: anchor there
+        }
+        return best.feature;
+      }
+    }
+  }
+  full_match(q, &mt);  // new observation, or nothing near the anchor is provably the closest
+  return mt.anchor_feature;
+}
+
+void Registration::match(const StateFrame& x, std::vector<Feature>* features, size_t first) const {
   const size_t n = observations_.size();
   hints_.resize(n);
   features->resize(n);
-  for (size_t i = first; i < n; ++i) {
-    Match& mt = hints_[i];
-    Feature& out = (*features)[i];
-    const Vec2 q = query_point(observations_[i], x, config_.tool, config_.contact_model);
-    if (mt.anchor >= 0) {
-      const double moved2 = (q - mt.q_full).squaredNorm();
-      if (moved2 < mt.safe2) {  // the anchor's feature, without a search (see Match)
-        out = mt.anchor_feature;
-        continue;
-      }
-      // Distances are 1-Lipschitz in q: a piece at >= D from q_full is at >= D - moved from q.
-      const double moved = std::sqrt(moved2);
-      const ClosestPoint cp = closest_point(loop[mt.anchor], q);
-      if (cp.distance <= mt.other1 - moved) {  // the anchor alone is provably the closest
-        out = cp.feature;
-        // Re-centred at q: the bounds taken at q_full, less the move, hold at q.
-        mt.q_full = q;
-        mt.other1 -= moved;
-        mt.other3 -= moved;
-        mt.anchor_feature = cp.feature;
-        mt.safe2 = safe_radius2(loop[mt.anchor], cp, q, mt.other1);
-        continue;
-      }
-      if (mt.other3 - moved > 0.0) {
-        // The anchor and its neighbours, ties to the lowest index (as the brute force).
-        const int m = static_cast<int>(loop.size()), a = mt.anchor;
-        const int prev = (a + m - 1) % m, next = (a + 1) % m;
-        ClosestPoint best = cp;
-        best.primitive = a;
-        double other1 = mt.other3 - moved;
-        for (int j : {prev, next}) {
-          if (j == a) continue;
-          ClosestPoint cj = closest_point(loop[j], q);
-          other1 = std::min(other1, cj.distance);
-          if (cj.distance < best.distance || (cj.distance == best.distance && j < best.primitive)) {
-            best = cj;
-            best.primitive = j;
-          }
-        }
-        if (best.distance <= mt.other3 - moved) {  // one of the anchor and its neighbours
-          out = best.feature;
-          if (best.primitive == a) {  // re-centred at q, other1 now from the neighbours at q
-            mt.q_full = q;
-            mt.other3 -= moved;
-            mt.other1 = other1;
-            mt.anchor_feature = cp.feature;
-            mt.safe2 = safe_radius2(loop[a], cp, q, other1);
-          } else {
-            full_match(q, &mt);  // the contact moved on to a neighbour: anchor there
-          }
-          continue;
-        }
-      }
-    }
-    full_match(q, &mt);  // new observation, or nothing near the anchor is provably the closest
-    out = mt.anchor_feature;
+  for (size_t i = first; i < n; ++i) (*features)[i] = match_one(query(observations_[i], x), &hints_[i]);
+}
+
+void Registration::match_and_sum(const StateFrame& x) {
+  const size_t n = observations_.size();
+  hints_.resize(n);
+  features_.resize(n);
+  reset_cache(false);
+  for (size_t i = 0; i < n; ++i) {
+    features_[i] = match_one(query(observations_[i], x), &hints_[i]);
+    add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
   }
+  finish_cache(n);
+}
+
+double Registration::match_and_cost(const StateFrame& x, std::vector<Feature>* features) const {
+  const size_t n = observations_.size();
+  hints_.resize(n);
+  features->resize(n);
+  const Vec4 dp = x.rho - config_.rho0;
+  double L = 0.5 * dp.dot(P0_inv_ * dp);
+  const bool robust = config_.robust.kind != RobustKind::None;
+  for (size_t i = 0; i < n; ++i) {
+    const Observation& o = observations_[i];
+    const Feature& f = (*features)[i] = match_one(query(o, x), &hints_[i]);
+    const double c = cost_term(o, x, config_.tool, config_.contact_model, f, S_inv_);
+    L += robust ? robust_cost(c, config_.robust) : c;
+  }
+  return L;
 }
 
 NormalEquations Registration::equations(const StateFrame& x, const std::vector<Feature>& features,
@@ -232,33 +262,40 @@ double Registration::cost_at(const StateFrame& x, const std::vector<Feature>& fe
   return L;
 }
 
+void Registration::reset_cache(bool exact) const {
+  cache_.valid = true;
+  cache_.exact_hessian = exact;
+  cache_.rho = rho_;
+  cache_.n = 0;
+  cache_.with_prior = NormalEquations();
+  add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
+  cache_.terms = NormalEquations();
+  cache_.sums = TermSums();
+  // (evaluate_cost's zero prior: adding it changes no bit of zero sums)
+}
+
+void Registration::finish_cache(size_t n) const {
+  // Both results are remade from the running sums.
+  cache_.with_prior = NormalEquations();
+  add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
+  cache_.sums.add_to(&cache_.with_prior);
+  cache_.terms = NormalEquations();
+  cache_.sums.add_to(&cache_.terms);
+  cache_.n = n;
+}
+
 const Registration::EquationCache& Registration::cached_equations(bool exact_hessian) const {
   const bool exact = config_.robust.kind != RobustKind::None && exact_hessian;
   const size_t n = observations_.size();
-  if (!cache_.valid || cache_.rho != rho_ || cache_.exact_hessian != exact || cache_.n > n) {
-    cache_.valid = true;
-    cache_.exact_hessian = exact;
-    cache_.rho = rho_;
-    cache_.n = 0;
-    cache_.with_prior = NormalEquations();
-    add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
-    cache_.terms = NormalEquations();
-    cache_.sums = TermSums();
-    // (evaluate_cost's zero prior: adding it changes no bit of zero sums)
-  }
+  if (!cache_.valid || cache_.rho != rho_ || cache_.exact_hessian != exact || cache_.n > n) reset_cache(exact);
   if (cache_.n == n) return cache_;
   const StateFrame x(rho_);
   const bool robust = config_.robust.kind != RobustKind::None;
   if (!robust) {
-    // The running sums continue where they stopped; both results are remade from them.
+    // The running sums continue where they stopped.
     for (size_t i = cache_.n; i < n; ++i)
       add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
-    cache_.with_prior = NormalEquations();
-    add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
-    cache_.sums.add_to(&cache_.with_prior);
-    cache_.terms = NormalEquations();
-    cache_.sums.add_to(&cache_.terms);
-    cache_.n = n;
+    finish_cache(n);
     return cache_;
   }
   WeightedResidual r;
@@ -289,6 +326,9 @@ UpdateReport Registration::update() {
     // exact given the query point), so only new observations are matched.
     if (rho_ == matched_rho_ && features_.size() < observations_.size()) {
       match(x, &features_, features_.size());
+    } else if (config_.robust.kind == RobustKind::None) {
+      matched_rho_ = rho_;
+      match_and_sum(x);  // the matching and cached_equations' pass in one
     } else {
       match(x, &features_);
       matched_rho_ = rho_;
@@ -330,8 +370,7 @@ UpdateReport Registration::update() {
   for (int h = 0; h <= config_.max_halvings; ++h) {
     const Vec4 rho_new = rho_ + step;
     const StateFrame xn(rho_new);
-    match(xn, &trial_);
-    const double L = cost_at(xn, trial_);
+    const double L = match_and_cost(xn, &trial_);  // match() then cost_at(), in one pass
     if (std::isfinite(L) && L <= ne.cost + roundoff) {
       rho_ = rho_new;
       matched_rho_ = rho_;

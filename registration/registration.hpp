@@ -111,8 +111,15 @@ class Registration {
     Feature anchor_feature;
   };
   void full_match(const Vec2& q, Match* mt) const;
+  Vec2 query(const Observation& obs, const StateFrame& x) const;
+  // The feature closest to query point q, using and updating the observation's hint.
+  Feature match_one(const Vec2& q, Match* hint) const;
   // Matches observations first.. at rho into (*features)[i], using and updating the hints.
   void match(const StateFrame& x, std::vector<Feature>* features, size_t first = 0) const;
+  // match(x, &features_) and a fresh cached_equations(false) in one pass (no robust loss; x at rho_).
+  void match_and_sum(const StateFrame& x);
+  // match(x, features) and cost_at(x, *features) in one pass (the line search).
+  double match_and_cost(const StateFrame& x, std::vector<Feature>* features) const;
   // exact_hessian: with the robust loss's rho'' term (covariance); else IRLS (Newton step).
   NormalEquations equations(const StateFrame& x, const std::vector<Feature>& features, bool exact_hessian = false) const;
   double cost_at(const StateFrame& x, const std::vector<Feature>& features) const;
@@ -136,6 +143,8 @@ class Registration {
     TermSums sums;                // without a robust loss: the running sums both are made from
   };
   const EquationCache& cached_equations(bool exact_hessian) const;
+  void reset_cache(bool exact) const;   // empty sums at rho_ (prior only)
+  void finish_cache(size_t n) const;    // with_prior and terms from sums, over n observations
 
   std::shared_ptr<const CadModel> model_;
   RegistrationConfig config_;

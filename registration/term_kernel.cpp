@@ -77,8 +77,16 @@ void TermSums::add_to(NormalEquations* ne) const {
   }
 }
 
-bool add_exact_term(const Observation& obs, const StateFrame& x, const ToolModel& tool,
-                    const Feature& f, const Mat2& S_inv, TermSums* t) {
+namespace {
+
+// The kernel for S^-1 = wS I (kIso: the paper's S_i = sigma^2 I, what every scenario uses) or any
+// S^-1. With S^-1 = wS I and |m| = 1: lambda = wS, eta_s = v.mu = wS v.m = 0 (v is orthogonal to m)
+// and kappa = vSv = wS, so every eta_s term vanishes and is not summed (the general form sums
+// them as round-off-sized numbers, 1e-16 relative).
+template <bool kIso>
+bool exact_term(const Observation& obs, const StateFrame& x, const ToolModel& tool, const Feature& f,
+                const Mat2& S_inv, TermSums* t) {
+  const double wS = S_inv(0, 0);
   const Vec2 w = obs.p_t - x.rho.head<2>();
   const double r_eff = tool.radius_mm + x.rho(kDr) - tool.deflection_mm(obs.force_N);
   const Vec2 Q = x.R * f.p;
@@ -91,17 +99,18 @@ bool add_exact_term(const Observation& obs, const StateFrame& x, const ToolModel
     const Vec2 m = sigma * a, v = J2(m);
     const double side = sigma * nl.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;  // m.(R u_n) = sigma nl.u_n
     const double eps = sigma * delta - side * r_eff;
-    const Vec2 mu = S_inv * m;
-    const double lambda = m.dot(mu), eta_s = v.dot(mu), kappa = v.dot(S_inv * v);
+    const Vec2 mu = kIso ? Vec2(wS * m) : Vec2(S_inv * m);
+    const double lambda = kIso ? wS : m.dot(mu), eta_s = kIso ? 0.0 : v.dot(mu);
+    const double kappa = kIso ? wS : v.dot(S_inv * v);
     const double g[4] = {-m.x(), -m.y(), v.dot(w), -side};
     const double zeta[4] = {0.0, 0.0, 1.0, 0.0};
     add_common(eps, lambda, side, obs.force_N, g, eta_s, zeta, t);
     // info: + eps eta_s (g e_t' + e_t g') + eps^2 kappa e_t e_t'
-    outer_theta(t->information, g, eps * eta_s);
+    if (!kIso) outer_theta(t->information, g, eps * eta_s);
     t->information[kTheta][kTheta] += eps * eps * kappa;
     // extra: eps lambda d2dist + eps eta_s (g e_t' + e_t g') - eps^2 lambda e_t e_t'
     const double el = eps * lambda;
-    outer_theta(t->extra, g, eps * eta_s);
+    if (!kIso) outer_theta(t->extra, g, eps * eta_s);
     t->extra[0][kTheta] -= el * v.x();
     t->extra[1][kTheta] -= el * v.y();
     t->extra[kTheta][kTheta] -= el * m.dot(w) + eps * el;
@@ -116,8 +125,9 @@ bool add_exact_term(const Observation& obs, const StateFrame& x, const ToolModel
   const Vec2 m = sigma * u;
   const double side = m.dot(x.R * obs.u_n) > 0.0 ? -1.0 : 1.0;
   const double eps = sigma * (s - rc) - side * r_eff;
-  const Vec2 mu = S_inv * m;
-  const double lambda = m.dot(mu), vmu = v.dot(mu), vSv = v.dot(S_inv * v);
+  const Vec2 mu = kIso ? Vec2(wS * m) : Vec2(S_inv * m);
+  const double lambda = kIso ? wS : m.dot(mu), vmu = kIso ? 0.0 : v.dot(mu);
+  const double vSv = kIso ? wS : v.dot(S_inv * v);
   const double uQ = u.dot(Q), vQ = v.dot(Q);
   const double xi[4] = {-u.x(), -u.y(), u.x() * Q.y() - u.y() * Q.x(), 0.0};
   const double zeta[4] = {-v.x(), -v.y(), -uQ, 0.0};
@@ -125,17 +135,36 @@ bool add_exact_term(const Observation& obs, const StateFrame& x, const ToolModel
   const double beta = sigma / s, eta_s = beta * vmu;
   add_common(eps, lambda, side, obs.force_N, g, eta_s, zeta, t);
   // info: + eps eta_s (g zeta' + zeta g') + eps^2 beta^2 vSv zeta zeta'
-  outer2(t->information, g, zeta, eps * eta_s);
+  if (!kIso) outer2(t->information, g, zeta, eps * eta_s);
   outer(t->information, zeta, eps * eps * beta * beta * vSv);
   // extra: eps lambda sigma [(u.Q) e_t e_t' + zeta zeta' / s] + eps eta_s (g zeta' + zeta g')
   //        + eps^2 sigma {-[vmu (zeta xi' + xi zeta') + (mu.u) zeta zeta'] / s^2 + vmu vQ / s e_t e_t'}
   const double el = eps * lambda * sigma, e2 = eps * eps * sigma, s2 = s * s;
   const double mu_u = sigma * lambda;  // mu.u = sigma mu.m
-  outer2(t->extra, g, zeta, eps * eta_s);
-  outer2(t->extra, zeta, xi, -e2 * vmu / s2);
+  if (!kIso) {
+    outer2(t->extra, g, zeta, eps * eta_s);
+    outer2(t->extra, zeta, xi, -e2 * vmu / s2);
+  }
   outer(t->extra, zeta, el / s - e2 * mu_u / s2);
-  t->extra[kTheta][kTheta] += el * uQ + e2 * vmu * vQ / s;
+  t->extra[kTheta][kTheta] += kIso ? el * uQ : el * uQ + e2 * vmu * vQ / s;
   return true;
+}
+
+}  // namespace
+
+bool is_isotropic(const Mat2& S_inv) {
+  return S_inv(0, 1) == 0.0 && S_inv(1, 0) == 0.0 && S_inv(0, 0) == S_inv(1, 1);
+}
+
+bool add_exact_term(const Observation& obs, const StateFrame& x, const ToolModel& tool,
+                    const Feature& f, const Mat2& S_inv, TermSums* t) {
+  return is_isotropic(S_inv) ? exact_term<true>(obs, x, tool, f, S_inv, t)
+                             : exact_term<false>(obs, x, tool, f, S_inv, t);
+}
+
+bool add_exact_term_general(const Observation& obs, const StateFrame& x, const ToolModel& tool,
+                            const Feature& f, const Mat2& S_inv, TermSums* t) {
+  return exact_term<false>(obs, x, tool, f, S_inv, t);
 }
 
 double exact_cost_term(const Observation& obs, const StateFrame& x, const ToolModel& tool,

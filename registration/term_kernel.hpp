@@ -48,8 +48,16 @@ struct TermSums {
 
 /// Adds the exact contact model's term of one observation against its feature in closed form.
 /// Returns false and adds nothing at a degenerate point (use weighted_residual + TermSums::add).
+/// With an isotropic S^-1 (is_isotropic) the terms that vanish for it are not summed.
 bool add_exact_term(const Observation& obs, const StateFrame& x, const ToolModel& tool,
                     const Feature& feature, const Mat2& S_inv, TermSums* sums);
+
+/// The same with the general S^-1 form always (the isotropic shortcut's reference, for tests
+/// and the before / after benchmark).
+bool add_exact_term_general(const Observation& obs, const StateFrame& x, const ToolModel& tool,
+                            const Feature& feature, const Mat2& S_inv, TermSums* sums);
+/// S^-1 = w I exactly (zero off-diagonal, equal diagonal).
+bool is_isotropic(const Mat2& S_inv);
 
 /// 1/2 e' S^-1 e of the exact contact model, or a negative value at a degenerate point (use
 /// residual_error).

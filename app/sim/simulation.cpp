@@ -135,9 +135,13 @@ SimulationSetup prepare_simulation(const Scenario& s, const Part& part) {
 }
 
 double path_error_mm(const SimulationSetup& setup, const Vec2& command_point) {
+  return path_error_mm(setup, command_point, nullptr);
+}
+
+double path_error_mm(const SimulationSetup& setup, const Vec2& command_point, ClosestPointTracker* tracker) {
   const Scenario& s = setup.scenario;
   const double ideal = setup.tool_radius_true_mm - 1000.0 * s.force_desired_N / s.tool_stiffness_N_per_m;
-  const ClosestPoint cp = setup.truth->closest_point(command_point);
+  const ClosestPoint cp = tracker ? tracker->closest_point(command_point) : setup.truth->closest_point(command_point);
   const double signed_distance = cp.distance > 0.0 && !outside_of_loop(setup.truth->contour(), cp, command_point) ? -cp.distance : cp.distance;
   return signed_distance - ideal;
 }
@@ -228,7 +232,7 @@ namespace {
 class SimulationSink : public RecordSink {
  public:
   SimulationSink(const SimulationSetup& setup, const RunOptions& options, SimCell& cell, RunResult& result)
-      : setup_(setup), options_(options), cell_(cell), r_(result) {
+      : setup_(setup), options_(options), cell_(cell), r_(result), truth_tracker_(*setup.truth) {
     n_ = setup.path.size();
     while (first_lap_sample_ < n_ && setup.path[first_lap_sample_].lead_in) ++first_lap_sample_;
     lap_mm_ = perimeter(setup.part.outer);
@@ -248,7 +252,7 @@ class SimulationSink : public RecordSink {
     ++cycles_;
     double e_path = std::nan("");
     if (!row.lead_in) {
-      e_path = path_error_mm(setup_, row.command_point);
+      e_path = path_error_mm(setup_, row.command_point, &truth_tracker_);
       err_sq_ += e_path * e_path;
       err_max_ = std::max(err_max_, std::abs(e_path));
       ++err_count_;
@@ -326,6 +330,7 @@ class SimulationSink : public RecordSink {
   const RunOptions& options_;
   SimCell& cell_;
   RunResult& r_;
+  ClosestPointTracker truth_tracker_;  // the command point's closest point on the true outline
   size_t n_ = 0, first_lap_sample_ = 0, next_snapshot_ = 0;
   double lap_mm_ = 0;
   EstimateSnapshot estimate_;

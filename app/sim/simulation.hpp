@@ -24,6 +24,7 @@
 #include "registration/bounded_registration.hpp"
 #include "control/path_planner.hpp"
 #include "registration/cad_model.hpp"
+#include "registration/closest_point_tracker.hpp"
 #include "registration/geometry.hpp"
 
 namespace sram::app {
@@ -150,5 +151,7 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
 /// Signed normal error of a commanded tool-centre point: its distance to the true outline minus
 /// the ideal distance r_true - f_d / k_true (the correction the admittance must supply).
 double path_error_mm(const SimulationSetup& setup, const Vec2& command_point);
+/// The same with the closest point from a tracker of setup.truth (equal, faster along a path).
+double path_error_mm(const SimulationSetup& setup, const Vec2& command_point, ClosestPointTracker* tracker);
 
 }  // namespace sram::app

@@ -6,7 +6,7 @@
 namespace sram {
 
 SimWorld::SimWorld(std::shared_ptr<const CadModel> true_outline, const SimWorldConfig& config)
-    : truth_(std::move(true_outline)), config_(config), rng_(config.noise_seed) {
+    : truth_(std::move(true_outline)), tracker_(*truth_), config_(config), rng_(config.noise_seed) {
   // The first draw of the noise generator is the spindle phase (as the simulator always did).
   config_.force.spindle_phase_rad = std::uniform_real_distribution<double>(0.0, 2.0 * M_PI)(rng_);
   const double c = std::cos(config_.part_in_table.theta_rad), s = std::sin(config_.part_in_table.theta_rad);
@@ -28,7 +28,7 @@ double SimWorld::arc_length_mm(const ClosestPoint& cp) const {
 
 void SimWorld::sense_field(const Vec2& p, const Vec2* along, Vec2* u) {
   SimContact& c = last_;
-  const ClosestPoint cp = truth_->closest_point(p);
+  const ClosestPoint cp = tracker_.closest_point(p);
   const bool inside = cp.distance > 0.0 && !outside_of_loop(truth_->contour(), cp, p);
   const double delta = config_.tool_radius_mm - wear_mm_ - (inside ? -cp.distance : cp.distance);
   c.arc_mm = arc_length_mm(cp);
@@ -65,12 +65,14 @@ ForceSample SimWorld::sense(const Eigen::Vector3d& tool_centre_mm, double t_s, c
     sense_field(c.tool_centre_part, along, &u);
     c.noise_N = spindle_noise_N(t_s, config_.force, rng_);
   } else {
-    c.interference_mm = interference_mm(*truth_, c.tool_centre_part, config_.tool_radius_mm);
+    // One closest point serves the interference, the normal and the force direction.
+    const ClosestPoint cp = tracker_.closest_point(c.tool_centre_part);
+    c.interference_mm = interference_mm(truth_->contour(), cp, c.tool_centre_part, config_.tool_radius_mm);
     c.normal_force_N = contact_force_N(c.interference_mm, config_.force.stiffness_N_per_m);
     c.noise_N = spindle_noise_N(t_s, config_.force, rng_);
-    c.contact_normal = truth_->closest_point(c.tool_centre_part).normal;  // part -> tool centre
+    c.contact_normal = cp.normal;  // part -> tool centre
     // The force on the tool pushes it away from the part: along -u (u: tool centre -> edge).
-    u = along ? *along : Vec2(-(R_ * contact_normal(*truth_, c.tool_centre_part)));
+    u = along ? *along : Vec2(-(R_ * contact_normal(truth_->contour(), cp, c.tool_centre_part)));
   }
   const double f = c.normal_force_N + c.noise_N;
   Vec2 F = -f * u;

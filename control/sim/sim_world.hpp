@@ -37,6 +37,7 @@
 #include "contact/devices/force_sensor.hpp"
 #include "control/runtime/control_cycle.hpp"
 #include "registration/cad_model.hpp"
+#include "registration/closest_point_tracker.hpp"
 
 namespace sram {
 
@@ -93,6 +94,7 @@ class SimWorld {
  private:
   void sense_field(const Vec2& p, const Vec2* along, Vec2* u);
   std::shared_ptr<const CadModel> truth_;
+  ClosestPointTracker tracker_;  // truth_->closest_point of the tool centre, one piece per step
   SimWorldConfig config_;
   std::mt19937_64 rng_;
   Mat2 R_;

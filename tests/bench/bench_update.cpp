@@ -76,7 +76,9 @@ BENCHMARK(BM_UpdateMoving)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(b
 // One pass of the observation terms (cost, gradient, information, full Hessian, d grad / dc) over
 // n observations at fixed features, the work a Newton step does per observation once matched:
 // arg 0 the reference kernel the estimator used before (residual.cpp's weighted_residual summed
-// by cost.cpp's add_residual), arg 1 the closed form of term_kernel.hpp it uses now.
+// by cost.cpp's add_residual), arg 1 the closed form of term_kernel.hpp it uses now (with the
+// isotropic S^-1 shortcut: the benchmark's S is 0.01 I), arg 2 the closed form in its general
+// S^-1 form (what arg 1 was before the shortcut).
 void BM_ObservationTerms(benchmark::State& state) {
   Registration reg = make(size_t(state.range(0)));
   reg.solve();
@@ -85,13 +87,20 @@ void BM_ObservationTerms(benchmark::State& state) {
   const RegistrationConfig& c = reg.config();
   const Mat2 S_inv = c.S.inverse();
   const StateFrame x(reg.rho() + Vec4(0.01, 0.01, 0.0001, 0.01));
-  const bool fast = state.range(1) == 1;
-  state.SetLabel(fast ? "term_kernel" : "reference");
+  const int kind = int(state.range(1));
+  const bool fast = kind >= 1;
+  state.SetLabel(kind == 2 ? "term_kernel_general" : fast ? "term_kernel" : "reference");
   for (auto _ : state) {
     NormalEquations ne;
     if (fast) {
       TermSums sums;
-      for (size_t i = 0; i < obs.size(); ++i) add_term(obs[i], x, c.tool, c.contact_model, f[i], S_inv, &sums);
+      if (kind == 2) {
+        for (size_t i = 0; i < obs.size(); ++i)
+          if (!add_exact_term_general(obs[i], x, c.tool, f[i], S_inv, &sums))
+            add_term(obs[i], x, c.tool, c.contact_model, f[i], S_inv, &sums);
+      } else {
+        for (size_t i = 0; i < obs.size(); ++i) add_term(obs[i], x, c.tool, c.contact_model, f[i], S_inv, &sums);
+      }
       sums.add_to(&ne);
     } else {
       WeightedResidual r;
@@ -105,7 +114,7 @@ void BM_ObservationTerms(benchmark::State& state) {
   state.counters["per_obs"] = benchmark::Counter(double(obs.size()), benchmark::Counter::kIsIterationInvariantRate |
                                                                      benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Args({1000, 2})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace sram

@@ -4,6 +4,7 @@
 // and the degenerate points that must be left to the reference.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <cmath>
 #include <random>
 #include <string>
@@ -131,6 +132,58 @@ TEST(TermKernel, SumsOverManyObservationsEqualEvaluateCost) {
   EXPECT_LT(rel(got.hessian, ref.hessian), 1e-10);
   EXPECT_LT(rel(got.information, ref.information), 1e-10);
   EXPECT_LT(rel(got.gradient_by_compliance, ref.gradient_by_compliance), 1e-10);
+}
+
+// S^-1 = w I (the paper's S_i, every scenario): the shortcut that leaves out the terms vanishing
+// for it equals the general form and the reference; a matrix that is not exactly w I takes the
+// general form.
+TEST(TermKernel, IsotropicShortcutEqualsTheGeneralForm) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Mat2 S = Mat2::Identity() * 0.01;
+  Mat2 S_inv = S.inverse();
+  S_inv = 0.5 * (S_inv + S_inv.transpose());  // as Registration makes it
+  ASSERT_TRUE(is_isotropic(S_inv));
+  Mat2 off = S_inv;
+  off(0, 1) = off(1, 0) = 1e-12;
+  EXPECT_FALSE(is_isotropic(off));
+  EXPECT_FALSE(is_isotropic(Vec2(100.0, 100.0 * (1 + 1e-15)).asDiagonal()));
+  int checked = 0;
+  for (const Case& c : cases()) {
+    for (int trial = 0; trial < 200; ++trial) {
+      SCOPED_TRACE(c.name + " " + std::to_string(trial));
+      const Vec4 rho(3 * U(rng), 3 * U(rng), 0.2 * U(rng), 1.0 * U(rng));
+      const StateFrame x(rho);
+      const double phi = M_PI * U(rng);
+      const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
+      Observation o;
+      o.p_t = x.R * (c.feature.p + dist * Vec2(std::cos(phi), std::sin(phi))) + rho.head<2>();
+      const double ang = M_PI * U(rng);
+      o.u_n = Vec2(std::cos(ang), std::sin(ang));
+      o.force_N = 3.0 + U(rng);
+      TermSums iso, general;
+      ASSERT_TRUE(add_exact_term(o, x, tool(), c.feature, S_inv, &iso));
+      ASSERT_TRUE(add_exact_term_general(o, x, tool(), c.feature, S_inv, &general));
+      WeightedResidual wr;
+      weighted_residual(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &wr);
+      NormalEquations ref, got, gen;
+      add_residual(wr, S_inv, o.force_N, &ref);
+      iso.add_to(&got);
+      general.add_to(&gen);
+      for (const NormalEquations* r : {&gen, &ref}) {
+        EXPECT_NEAR(got.cost, r->cost, 1e-12 * (1 + r->cost));
+        EXPECT_LT(rel(got.gradient, r->gradient), 1e-10);
+        EXPECT_LT(rel(got.information, r->information), 1e-10);
+        EXPECT_LT(rel(got.hessian, r->hessian), 1e-10);
+        EXPECT_LT(rel(got.gradient_by_compliance, r->gradient_by_compliance), 1e-10);
+      }
+      // Against the general closed form the left-out terms are round-off: far below 1e-10.
+      EXPECT_LT(rel(got.hessian, gen.hessian), 1e-13);
+      EXPECT_LT(rel(got.gradient, gen.gradient), 1e-13);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 800);
 }
 
 TEST(TermKernel, DegeneratePointsAreLeftToTheReference) {
