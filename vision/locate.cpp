@@ -45,12 +45,25 @@ struct Fitted {
   double score = 0;
 };
 
-// Every coarse candidate refined; sorted best first by score (inlier fraction within tol).
+// Every coarse candidate refined (or screened first: LocateOptions::screen_candidates); sorted
+// best first by score (inlier fraction within tol).
 std::vector<Fitted> fit_candidates(const PartIndex& index, const std::vector<Eigen::Vector3d>& starts,
                                    const EdgeSet& edges, const LocateOptions& o, double gsd) {
   std::vector<Fitted> fits;
-  for (const Eigen::Vector3d& start : starts)
-    fits.push_back({fit_pose(index, edges, start, o.fit), 0});
+  if (o.screen_candidates && o.fit.coarse_first && starts.size() > 1 &&
+      edges.top.size() >= static_cast<size_t>(o.fit.coarse_min_points)) {
+    // The coarse fit fit_pose starts with, for every start; only those near the best coarse
+    // score go on to the fit on all points (from the coarse pose, as fit_pose itself would).
+    LocateOptions c = o;
+    c.screen_candidates = false;
+    FitOptions fine = o.fit;
+    fine.coarse_first = false;
+    const std::vector<Fitted> coarse = fit_candidates(index, starts, every_nth(edges, o.fit.coarse_every), c, gsd);
+    for (const Fitted& f : coarse)
+      if (f.score >= coarse[0].score - o.refine_margin) fits.push_back({fit_pose(index, edges, f.fit.pose, fine), 0});
+  } else {
+    for (const Eigen::Vector3d& start : starts) fits.push_back({fit_pose(index, edges, start, o.fit), 0});
+  }
   double sigma_best = 1e300;
   for (const auto& f : fits) sigma_best = std::min(sigma_best, f.fit.sigma_mm);
   // The tolerance for "on the outline" comes from the best fit's noise, floored at 0.3 px.

@@ -27,6 +27,12 @@ struct LocateOptions {
   /// Candidates (and the two faces) whose outlines coincide within this many mm are one
   /// placement: a symmetry of the part, the same tool path, not an ambiguity.
   double same_placement_mm = 0.05;
+  /// With many edge points (FitOptions::coarse_*) every start is fitted on a subsample first and
+  /// only those whose score there is within refine_margin of the best go on to the fit on all
+  /// points; a start that much worse cannot come within ambiguity_margin of the best.
+  /// false: every start fitted on all points (the reference the fast path is checked against).
+  bool screen_candidates = true;
+  double refine_margin = 0.1;
   /// Add the calibration's reprojection RMS (camera rms_px) as a systematic error of the pose.
   bool inflate_by_calibration = true;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).

@@ -128,6 +128,7 @@ PartIndex::PartIndex(const Part& part) {
     length_mm.push_back(acc);
     perimeter_mm += acc;
   }
+  grid = PartGrid(all);
 }
 
 namespace {
@@ -138,12 +139,18 @@ struct Match {
   Vec2 away = Vec2::Zero();  // part frame: away from the material
 };
 
-Match closest_on(const PartIndex& part, const Vec2& q) {
+Match closest_on(const PartIndex& part, const Vec2& q, bool use_grid) {
   Match m;
-  m.cp = part.loops[0].closest_point(q);
-  for (size_t k = 1; k < part.loops.size(); ++k) {
-    ClosestPoint c = part.loops[k].closest_point(q);
-    if (c.distance < m.cp.distance) m.cp = c, m.loop = static_cast<int>(k);
+  if (use_grid) {
+    const PartGrid::Hit h = part.grid.closest(q);
+    m.cp = h.cp;
+    m.loop = h.loop;
+  } else {
+    m.cp = part.loops[0].closest_point(q);
+    for (size_t k = 1; k < part.loops.size(); ++k) {
+      ClosestPoint c = part.loops[k].closest_point(q);
+      if (c.distance < m.cp.distance) m.cp = c, m.loop = static_cast<int>(k);
+    }
   }
   const Vec2 t = tangent_at(part.loops[m.loop].contour()[m.cp.primitive], m.cp.s);
   m.away = Vec2(t.y(), -t.x());
@@ -152,21 +159,26 @@ Match closest_on(const PartIndex& part, const Vec2& q) {
 
 }  // namespace
 
+EdgeSet every_nth(const EdgeSet& e, int every) {
+  EdgeSet sub;
+  sub.eye_xy = e.eye_xy;
+  const size_t n = e.top.size();
+  for (size_t i = 0; i < n; i += static_cast<size_t>(std::max(every, 1))) {
+    sub.top.push_back(e.top[i]);
+    sub.loop_of.push_back(e.loop_of[i]);
+    if (e.foot.size() == n) sub.foot.push_back(e.foot[i]);
+  }
+  return sub;
+}
+
 FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3d& start, const FitOptions& o) {
   FitResult res;
   res.pose = start;
   const size_t n = e.top.size();
   if (n < 6) return res;
-  if (n >= 8 * 100) {
+  if (o.coarse_first && n >= static_cast<size_t>(o.coarse_min_points)) {
     // Converge on every 4th point first: the full set then needs two or three iterations.
-    EdgeSet sub;
-    sub.eye_xy = e.eye_xy;
-    for (size_t i = 0; i < n; i += 4) {
-      sub.top.push_back(e.top[i]);
-      sub.loop_of.push_back(e.loop_of[i]);
-      if (e.foot.size() == n) sub.foot.push_back(e.foot[i]);
-    }
-    res.pose = fit_pose(part, sub, start, o).pose;
+    res.pose = fit_pose(part, every_nth(e, o.coarse_every), start, o).pose;
   }
   const bool two = e.foot.size() == n;
   std::vector<Eigen::RowVector4d> J(n);
@@ -181,7 +193,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     const Eigen::Vector2d t = pose.head<2>();
     for (size_t i = 0; i < n; ++i) {
       const Vec2 p = R.inverse() * (e.top[i] - t);  // point in the part frame
-      match[i] = closest_on(part, p);
+      match[i] = closest_on(part, p, o.part_grid);
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
       const double side = cp.normal.dot(match[i].away);

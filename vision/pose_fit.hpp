@@ -9,6 +9,7 @@
 
 #include "registration/cad_model.hpp"
 #include "registration/geometry.hpp"
+#include "vision/part_grid.hpp"
 
 namespace sram {
 
@@ -35,6 +36,7 @@ struct PartIndex {
   std::vector<std::vector<double>> start_mm;  // per loop, per primitive
   std::vector<double> length_mm;              // per loop
   double perimeter_mm = 0;
+  PartGrid grid;                              // closest point over all loops at once
 };
 
 /// The part turned over about its part-frame x axis (y -> -y), loops re-oriented so the outer
@@ -50,6 +52,14 @@ struct FitOptions {
   double coverage_bin_mm = 2.0;      // outline pieces of this length count as matched or not
   int guard_min_run = 3;             // a run of at least this many consecutive outliers ...
   int guard_points = 3;              // ... also takes this many points either side with it
+  /// With at least coarse_min_points edge points, converge on every coarse_every-th point first
+  /// (coarse_first = false: the start is already that coarse fit's pose, see every_nth).
+  bool coarse_first = true;
+  int coarse_min_points = 800;
+  int coarse_every = 4;
+  /// Closest points from PartIndex::grid (false: every loop queried, the reference it is
+  /// checked and benchmarked against; same answers).
+  bool part_grid = true;
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of
@@ -63,6 +73,9 @@ struct EdgeSet {
   /// d top[i] / d (rvec, tvec) of the camera extrinsics (empty: no calibration covariance).
   std::vector<Eigen::Matrix<double, 2, 6>> d_extrinsics;
 };
+
+/// Every `every`-th edge point (top, foot, loop_of; not d_extrinsics): the coarse fit's points.
+EdgeSet every_nth(const EdgeSet& edges, int every);
 
 struct FitResult {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x_mm, y_mm, theta_rad
