@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
 
 #include "registration/error.hpp"
@@ -80,15 +81,44 @@ Segmentation segment(const cv::Mat& image, double min_area_px, double min_hole_p
   for (int y = 0; y < H; ++y) bright += (bin.at<uchar>(y, 0) > 0) + (bin.at<uchar>(y, W - 1) > 0), n += 2;
   seg.bright_part = bright / n < 0.5;
   cv::Mat mask = seg.bright_part ? bin : ~bin;
-  const cv::Scalar mean_part = cv::mean(g8, mask), mean_table = cv::mean(g8, ~mask);
-  seg.contrast = std::abs(mean_part[0] - mean_table[0]);
+  // Mean part and table levels in one pass (exact integer sums, as cv::mean with the mask and
+  // with its complement, without those two masked passes and the complement's allocation).
+  uint64_t sum_all = 0, sum_part = 0, n_part = 0;
+  for (int y = 0; y < H; ++y) {
+    const uchar* g = g8.ptr<uchar>(y);
+    const uchar* m = mask.ptr<uchar>(y);
+    uint32_t row_all = 0, row_part = 0, row_n = 0;  // a row's sums fit (W * 255 < 2^32)
+    for (int x = 0; x < W; ++x) {
+      const uint32_t on_part = m[x] != 0;
+      row_all += g[x];
+      row_part += on_part * g[x];
+      row_n += on_part;
+    }
+    sum_all += row_all, sum_part += row_part, n_part += row_n;
+  }
+  const uint64_t n_all = static_cast<uint64_t>(W) * H;
+  const double mean_part = n_part ? static_cast<double>(sum_part) / n_part : 0.0;
+  const double mean_table = n_all > n_part ? static_cast<double>(sum_all - sum_part) / (n_all - n_part) : 0.0;
+  seg.contrast = std::abs(mean_part - mean_table);
   double noise = 0;
   {
     cv::Mat lap;
-    cv::Laplacian(g8, lap, CV_32F);
-    cv::Scalar m, s;
-    cv::meanStdDev(lap, m, s);
-    noise = s[0] / std::sqrt(20.0);  // Laplacian of white noise has sigma sqrt(20) sigma_n
+    cv::Laplacian(g8, lap, CV_16S);  // exact: |values| <= 4 * 255
+    // Its standard deviation from exact integer sums (as cv::meanStdDev, in one vectorised pass).
+    int64_t sum = 0;
+    uint64_t sum2 = 0;
+    for (int y = 0; y < lap.rows; ++y) {
+      const int16_t* l = lap.ptr<int16_t>(y);
+      for (int x0 = 0; x0 < lap.cols; x0 += 4096) {  // 4096 * 1020^2 < 2^32
+        int32_t row = 0;
+        uint32_t row2 = 0;
+        for (int x = x0; x < std::min(lap.cols, x0 + 4096); ++x) row += l[x], row2 += static_cast<uint32_t>(l[x] * l[x]);
+        sum += row, sum2 += row2;
+      }
+    }
+    const double n_px = static_cast<double>(lap.total());
+    const double mean = sum / n_px;
+    noise = std::sqrt(std::max(sum2 / n_px - mean * mean, 0.0)) / std::sqrt(20.0);  // Laplacian of white noise has sigma sqrt(20) sigma_n
   }
   const int on = cv::countNonZero(mask);
   if (on == 0 || on == mask.rows * mask.cols || seg.contrast < 10.0 || seg.contrast < 3.0 * noise)
