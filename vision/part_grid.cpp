@@ -58,10 +58,96 @@ PartGrid::PartGrid(const std::vector<const Loop*>& loops) {
   build(0, 0, nx_, ny_, all, 0, &scratch, &scratch_d);
 }
 
-ClosestPoint PartGrid::piece_closest(int32_t i, const Vec2& q) const {
-  ClosestPoint cp = closest_point(pieces_[i], q);
-  cp.primitive = index_in_loop_[i];
-  return cp;
+namespace {
+
+double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+Vec2 right_of(const Vec2& t) { return Vec2(t.y(), -t.x()); }
+
+void at_vertex(const Vec2& v, const Vec2& q, const Vec2& away, double s, PartGrid::Hit* h) {
+  ClosestPoint& cp = h->cp;
+  cp.point = v;
+  cp.s = s;
+  cp.feature.kind = Feature::Kind::Point;
+  cp.feature.p = v;
+  const Vec2 d = q - v;
+  cp.distance = d.norm();
+  cp.normal = cp.distance > 0.0 ? Vec2(d / cp.distance) : away;
+  h->away = away;
+}
+
+}  // namespace
+
+double param_on(const Primitive& p, const Vec2& point) {
+  if (p.kind == Primitive::Kind::Segment) {
+    const Vec2 ab = p.b - p.a;
+    const double len2 = ab.squaredNorm();
+    return len2 > 0.0 ? std::clamp((point - p.a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  }
+  const Vec2 d = point - p.centre;
+  double a = (p.sweep_rad >= 0.0 ? 1.0 : -1.0) * (std::atan2(d.y(), d.x()) - p.start_rad);
+  a = std::fmod(a, 2.0 * M_PI);
+  if (a < 0.0) a += 2.0 * M_PI;
+  const double sweep = std::abs(p.sweep_rad);
+  if (!(sweep > 0.0)) return 0.0;
+  // Just outside the sweep by rounding: the nearer end.
+  if (a > sweep) return a - sweep < 2.0 * M_PI - a ? 1.0 : 0.0;
+  return a / sweep;
+}
+
+// closest_point(Primitive) without trigonometry: the sweep test by cross products with the end
+// directions (a sweep over pi as the complement of the rest); both branches agree on the
+// sweep's boundary, so a rounding-level misjudgement there changes nothing beyond rounding.
+PartGrid::Hit PartGrid::piece_closest(int32_t i, const Vec2& q) const {
+  const Primitive& p = pieces_[i];
+  Hit h;
+  h.loop = loop_of_[i];
+  h.cp.primitive = index_in_loop_[i];
+  ClosestPoint& cp = h.cp;
+  if (p.kind == Primitive::Kind::Segment) {
+    const Vec2 ab = p.b - p.a;
+    const double len2 = ab.squaredNorm();
+    const Vec2 t = len2 > 0.0 ? Vec2(ab / std::sqrt(len2)) : Vec2::UnitX();
+    const double s = len2 > 0.0 ? (q - p.a).dot(ab) / len2 : 0.0;
+    if (s <= 0.0) return at_vertex(p.a, q, right_of(t), 0.0, &h), h;
+    if (s >= 1.0) return at_vertex(p.b, q, right_of(t), 1.0, &h), h;
+    cp.s = s;
+    cp.point = p.a + s * ab;
+    cp.feature.kind = Feature::Kind::Line;
+    cp.feature.p = p.a;
+    cp.feature.t = t;
+    const Vec2 d = q - cp.point;
+    cp.distance = d.norm();
+    h.away = right_of(t);
+    cp.normal = cp.distance > 0.0 ? Vec2(d / cp.distance) : h.away;
+    return h;
+  }
+  // An arc: away from the material is the radial direction times the sense of travel.
+  const double sense = p.sweep_rad >= 0.0 ? 1.0 : -1.0;
+  const Vec2 v = q - p.centre;
+  const double rq = v.norm();
+  const bool ccw = p.sweep_rad >= 0.0;
+  const Vec2 from = ccw ? p.a - p.centre : p.b - p.centre, to = ccw ? p.b - p.centre : p.a - p.centre;
+  const double sweep = std::abs(p.sweep_rad);
+  bool on;
+  if (sweep >= 2.0 * M_PI) on = true;
+  else if (sweep <= M_PI) on = cross(from, v) >= 0.0 && cross(v, to) >= 0.0;
+  else on = !(cross(to, v) > 0.0 && cross(v, from) > 0.0);
+  if (rq == 0.0) return at_vertex(p.a, q, (sense / p.radius) * (p.a - p.centre), 0.0, &h), h;
+  if (on) {
+    cp.s = std::numeric_limits<double>::quiet_NaN();
+    cp.point = p.centre + (p.radius / rq) * v;
+    cp.feature.kind = Feature::Kind::Circle;
+    cp.feature.p = p.centre;
+    cp.feature.radius = p.radius;
+    const Vec2 e = q - cp.point;
+    cp.distance = e.norm();
+    h.away = (sense / rq) * v;
+    cp.normal = cp.distance > 0.0 ? Vec2(e / cp.distance) : h.away;
+    return h;
+  }
+  const double da = (q - p.a).squaredNorm(), db = (q - p.b).squaredNorm();
+  if (da <= db) return at_vertex(p.a, q, (sense / p.radius) * (p.a - p.centre), 0.0, &h), h;
+  return at_vertex(p.b, q, (sense / p.radius) * (p.b - p.centre), 1.0, &h), h;
 }
 
 // Fills the lists of the cells of block [x0, x1) x [y0, y1) from its parent's list: the same
@@ -79,7 +165,7 @@ void PartGrid::build(int x0, int y0, int x1, int y1, const std::vector<int32_t>&
   for (const int32_t i : parent) {
     // Pieces that cannot come within the bound are dropped without the exact distance.
     if ((c - circle_centre_[i]).norm() - circle_radius_[i] > dmin + 2.0 * h + slack_) continue;
-    const double di = closest_point(pieces_[i], c).distance;
+    const double di = piece_closest(i, c).cp.distance;
     dmin = std::min(dmin, di);
     mine.push_back(i);
     d.push_back(di);
@@ -112,24 +198,19 @@ PartGrid::Hit PartGrid::closest(const Vec2& q) const {
   auto consider = [&](int32_t i) {
     // Its bounding circle is farther than the best so far: it cannot be closer (nor tie).
     if (best_i >= 0 && (q - circle_centre_[i]).norm() - circle_radius_[i] > best.cp.distance) return;
-    const ClosestPoint cp = piece_closest(i, q);
-    if (cp.distance < best.cp.distance) best.cp = cp, best_i = i;
+    const Hit h = piece_closest(i, q);
+    if (h.cp.distance < best.cp.distance) best = h, best_i = i;
   };
   const Vec2 g = (q - lo_) * inv_cell_;
   // (Comparisons written so that NaN falls to the exhaustive branch.)
   if (g.x() >= 0.0 && g.y() >= 0.0 && g.x() < nx_ && g.y() < ny_) {
     const Span s = spans_[static_cast<size_t>(g.y()) * nx_ + static_cast<size_t>(g.x())];
-    if (s.count == 1) {
-      best.cp = piece_closest(pool_[s.begin], q);
-      best.loop = loop_of_[pool_[s.begin]];
-      return best;
-    }
+    if (s.count == 1) return piece_closest(pool_[s.begin], q);
     for (uint32_t k = s.begin; k < s.begin + s.count; ++k) consider(pool_[k]);
   } else {
     for (int32_t i = 0; i < static_cast<int32_t>(pieces_.size()); ++i) consider(i);
   }
-  if (best_i < 0) best_i = 0, best.cp = piece_closest(0, q);  // q not finite: any valid piece
-  best.loop = loop_of_[best_i];
+  if (best_i < 0) best = piece_closest(0, q);  // q not finite: any valid piece
   return best;
 }
 

@@ -11,6 +11,9 @@
 
 namespace sram {
 
+/// Arc-length fraction in [0, 1] of `point` (on `p`) along the primitive.
+double param_on(const Primitive& p, const Vec2& point);
+
 class PartGrid {
  public:
   PartGrid() = default;
@@ -18,8 +21,12 @@ class PartGrid {
   explicit PartGrid(const std::vector<const Loop*>& loops);
 
   struct Hit {
-    ClosestPoint cp;  // cp.primitive: index in its loop
+    /// point, distance, normal, feature and primitive (index in its loop) as closest_point
+    /// gives them (to rounding: no trigonometry); s on segments and at vertices, NaN inside an
+    /// arc (param_on gives it, an atan2 that few callers need).
+    ClosestPoint cp;
     int loop = 0;
+    Vec2 away = Vec2::UnitX();  // unit normal away from the material: right of the tangent there
   };
   /// The same answer as checking every piece of every loop in order and keeping the first
   /// strictly closest (closest_point(Primitive) on each): cell lists hold every piece i with
@@ -38,7 +45,7 @@ class PartGrid {
  private:
   void build(int x0, int y0, int x1, int y1, const std::vector<int32_t>& parent, size_t depth,
              std::vector<std::vector<int32_t>>* scratch, std::vector<double>* scratch_d);
-  ClosestPoint piece_closest(int32_t i, const Vec2& q) const;
+  Hit piece_closest(int32_t i, const Vec2& q) const;
 
   std::vector<Primitive> pieces_;  // every loop's pieces, loop after loop
   std::vector<int> loop_of_, index_in_loop_;

@@ -145,6 +145,8 @@ Match closest_on(const PartIndex& part, const Vec2& q, bool use_grid) {
     const PartGrid::Hit h = part.grid.closest(q);
     m.cp = h.cp;
     m.loop = h.loop;
+    m.away = h.away;
+    return m;
   } else {
     m.cp = part.loops[0].closest_point(q);
     for (size_t k = 1; k < part.loops.size(); ++k) {
@@ -315,7 +317,9 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     for (size_t i = 0; i < n; ++i) {
       if (!in[i] || match[i].loop != static_cast<int>(k)) continue;
       const ClosestPoint& cp = match[i].cp;
-      const double at = part.start_mm[k][cp.primitive] + cp.s * length(part.loops[k].contour()[cp.primitive]);
+      const Primitive& p = part.loops[k].contour()[cp.primitive];
+      const double s = std::isnan(cp.s) ? param_on(p, cp.point) : cp.s;  // the grid leaves it inside arcs
+      const double at = part.start_mm[k][cp.primitive] + s * length(p);
       hit[std::min(nb - 1, static_cast<int>(at / part.length_mm[k] * nb))] = 1;
     }
     bins_total += nb;

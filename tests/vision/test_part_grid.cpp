@@ -1,8 +1,9 @@
 // The locator's fast path against its reference: PartGrid gives the closest point of checking
-// every piece of every loop, bit for bit; candidate screening and the grid leave the located
+// every piece of every loop (to rounding); candidate screening and the grid leave the located
 // pose where the reference path (every start refined, every loop queried) puts it.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -60,8 +61,14 @@ TEST(PartGrid, SameAnswerAsEveryLoopChecked) {
     int mismatches = 0;
     for (const Vec2& q : queries) {
       const PartGrid::Hit a = grid.closest(q), b = brute_force(part, q);
-      if (a.loop != b.loop || a.cp.primitive != b.cp.primitive || a.cp.distance != b.cp.distance ||
-          a.cp.point != b.cp.point || a.cp.normal != b.cp.normal || a.cp.s != b.cp.s)
+      const Loop& loop = a.loop == 0 ? part.outer : part.holes.at(a.loop - 1);
+      const Primitive& p = loop.at(a.cp.primitive);
+      const double s = std::isnan(a.cp.s) ? param_on(p, a.cp.point) : a.cp.s;
+      const Vec2 t = tangent_at(loop[b.cp.primitive], b.cp.s);  // what fit_pose took before
+      // Equal to rounding (the grid's pieces need no trigonometry).
+      if (a.loop != b.loop || a.cp.primitive != b.cp.primitive || std::abs(a.cp.distance - b.cp.distance) > 1e-12 ||
+          (a.cp.point - b.cp.point).norm() > 1e-11 || (a.cp.normal - b.cp.normal).norm() > 1e-9 ||
+          std::abs(s - b.cp.s) > 1e-12 || (a.away - Vec2(t.y(), -t.x())).norm() > 1e-12)
         ++mismatches;
     }
     EXPECT_EQ(mismatches, 0) << queries.size() << " queries, " << part.outer.size() << " outer pieces";
