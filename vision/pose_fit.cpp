@@ -190,11 +190,13 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   std::vector<char> in(n, 1);
   double sigma = 0, offset = 0;
   bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
+  std::vector<double> a(n);  // |r| for the median (reused: no allocation per iteration)
   auto linearise = [&](const Eigen::Vector3d& pose) {
-    const Eigen::Rotation2Dd R(pose.z());
+    // As a matrix: a Rotation2D times a vector takes a sine and a cosine every time.
+    const Eigen::Matrix2d R = Eigen::Rotation2Dd(pose.z()).toRotationMatrix();
     const Eigen::Vector2d t = pose.head<2>();
     for (size_t i = 0; i < n; ++i) {
-      const Vec2 p = R.inverse() * (e.top[i] - t);  // point in the part frame
+      const Vec2 p = R.transpose() * (e.top[i] - t);  // point in the part frame
       match[i] = closest_on(part, p, o.part_grid);
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
@@ -213,7 +215,6 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       nrm[i] = nt;
       J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side;
     }
-    std::vector<double> a(n);
     for (size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
     std::nth_element(a.begin(), a.begin() + n / 2, a.end());
     sigma = std::max(1.4826 * a[n / 2], o.sigma_floor_mm);
