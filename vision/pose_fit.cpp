@@ -128,6 +128,7 @@ PartIndex::PartIndex(const Part& part) {
     length_mm.push_back(acc);
     perimeter_mm += acc;
   }
+  grid = PartGrid(all);
 }
 
 namespace {
@@ -138,12 +139,20 @@ struct Match {
   Vec2 away = Vec2::Zero();  // part frame: away from the material
 };
 
-Match closest_on(const PartIndex& part, const Vec2& q) {
+Match closest_on(const PartIndex& part, const Vec2& q, bool use_grid) {
   Match m;
-  m.cp = part.loops[0].closest_point(q);
-  for (size_t k = 1; k < part.loops.size(); ++k) {
-    ClosestPoint c = part.loops[k].closest_point(q);
-    if (c.distance < m.cp.distance) m.cp = c, m.loop = static_cast<int>(k);
+  if (use_grid) {
+    const PartGrid::Hit h = part.grid.closest(q);
+    m.cp = h.cp;
+    m.loop = h.loop;
+    m.away = h.away;
+    return m;
+  } else {
+    m.cp = part.loops[0].closest_point(q);
+    for (size_t k = 1; k < part.loops.size(); ++k) {
+      ClosestPoint c = part.loops[k].closest_point(q);
+      if (c.distance < m.cp.distance) m.cp = c, m.loop = static_cast<int>(k);
+    }
   }
   const Vec2 t = tangent_at(part.loops[m.loop].contour()[m.cp.primitive], m.cp.s);
   m.away = Vec2(t.y(), -t.x());
@@ -152,21 +161,26 @@ Match closest_on(const PartIndex& part, const Vec2& q) {
 
 }  // namespace
 
+EdgeSet every_nth(const EdgeSet& e, int every) {
+  EdgeSet sub;
+  sub.eye_xy = e.eye_xy;
+  const size_t n = e.top.size();
+  for (size_t i = 0; i < n; i += static_cast<size_t>(std::max(every, 1))) {
+    sub.top.push_back(e.top[i]);
+    sub.loop_of.push_back(e.loop_of[i]);
+    if (e.foot.size() == n) sub.foot.push_back(e.foot[i]);
+  }
+  return sub;
+}
+
 FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3d& start, const FitOptions& o) {
   FitResult res;
   res.pose = start;
   const size_t n = e.top.size();
   if (n < 6) return res;
-  if (n >= 8 * 100) {
+  if (o.coarse_first && n >= static_cast<size_t>(o.coarse_min_points)) {
     // Converge on every 4th point first: the full set then needs two or three iterations.
-    EdgeSet sub;
-    sub.eye_xy = e.eye_xy;
-    for (size_t i = 0; i < n; i += 4) {
-      sub.top.push_back(e.top[i]);
-      sub.loop_of.push_back(e.loop_of[i]);
-      if (e.foot.size() == n) sub.foot.push_back(e.foot[i]);
-    }
-    res.pose = fit_pose(part, sub, start, o).pose;
+    res.pose = fit_pose(part, every_nth(e, o.coarse_every), start, o).pose;
   }
   const bool two = e.foot.size() == n;
   std::vector<Eigen::RowVector4d> J(n);
@@ -176,12 +190,14 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   std::vector<char> in(n, 1);
   double sigma = 0, offset = 0;
   bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
+  std::vector<double> a(n);  // |r| for the median (reused: no allocation per iteration)
   auto linearise = [&](const Eigen::Vector3d& pose) {
-    const Eigen::Rotation2Dd R(pose.z());
+    // As a matrix: a Rotation2D times a vector takes a sine and a cosine every time.
+    const Eigen::Matrix2d R = Eigen::Rotation2Dd(pose.z()).toRotationMatrix();
     const Eigen::Vector2d t = pose.head<2>();
     for (size_t i = 0; i < n; ++i) {
-      const Vec2 p = R.inverse() * (e.top[i] - t);  // point in the part frame
-      match[i] = closest_on(part, p);
+      const Vec2 p = R.transpose() * (e.top[i] - t);  // point in the part frame
+      match[i] = closest_on(part, p, o.part_grid);
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
       const double side = cp.normal.dot(match[i].away);
@@ -199,7 +215,6 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       nrm[i] = nt;
       J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side;
     }
-    std::vector<double> a(n);
     for (size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
     std::nth_element(a.begin(), a.begin() + n / 2, a.end());
     sigma = std::max(1.4826 * a[n / 2], o.sigma_floor_mm);
@@ -303,7 +318,9 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     for (size_t i = 0; i < n; ++i) {
       if (!in[i] || match[i].loop != static_cast<int>(k)) continue;
       const ClosestPoint& cp = match[i].cp;
-      const double at = part.start_mm[k][cp.primitive] + cp.s * length(part.loops[k].contour()[cp.primitive]);
+      const Primitive& p = part.loops[k].contour()[cp.primitive];
+      const double s = std::isnan(cp.s) ? param_on(p, cp.point) : cp.s;  // the grid leaves it inside arcs
+      const double at = part.start_mm[k][cp.primitive] + s * length(p);
       hit[std::min(nb - 1, static_cast<int>(at / part.length_mm[k] * nb))] = 1;
     }
     bins_total += nb;
