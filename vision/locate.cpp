@@ -197,6 +197,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   edges.top = intersect_plane(rays, cam.rvec, cam.tvec_mm, t);
   if (t > 0) edges.foot = intersect_plane(rays, cam.rvec, cam.tvec_mm, 0.0);
   edges.eye_xy = eye.head<2>();
+  edges.silhouette = !seg.bright_part;  // dark on bright: back light, every surface of the part dark
   if (edges.top.size() < 20)
     throw InputError("image: too few edge points on the part (" + std::to_string(edges.top.size()) + ")");
   if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {

@@ -161,6 +161,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     // Converge on every 4th point first: the full set then needs two or three iterations.
     EdgeSet sub;
     sub.eye_xy = e.eye_xy;
+    sub.silhouette = e.silhouette;
     for (size_t i = 0; i < n; i += 4) {
       sub.top.push_back(e.top[i]);
       sub.loop_of.push_back(e.loop_of[i]);
@@ -168,7 +169,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     }
     res.pose = fit_pose(part, sub, start, o).pose;
   }
-  const bool two = e.foot.size() == n;
+  const bool two = e.silhouette && e.foot.size() == n;
   std::vector<Eigen::RowVector4d> J(n);
   std::vector<Eigen::Vector2d> nrm(n);
   std::vector<double> r(n), w(n, 1.0);
@@ -180,22 +181,24 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     const Eigen::Rotation2Dd R(pose.z());
     const Eigen::Vector2d t = pose.head<2>();
     for (size_t i = 0; i < n; ++i) {
-      const Vec2 p = R.inverse() * (e.top[i] - t);  // point in the part frame
-      match[i] = closest_on(part, p);
+      // A wall faces the camera where the camera centre lies on the away side of the outline.
+      auto facing = [&](const Match& m) {
+        return (R * m.away).dot(e.eye_xy - (R * m.cp.point + t)) > 0;
+      };
+      const Eigen::Vector2d* q = &e.top[i];
+      match[i] = closest_on(part, R.inverse() * (e.top[i] - t));  // matched in the part frame
+      if (two && facing(match[i])) {
+        // A silhouette where the wall faces the camera: the foot bounds it. Its own closest point
+        // (the parallax has a component along the edge, which matters on small arcs); at a
+        // corner where the foot's match no longer faces the camera, the top's stays.
+        const Match mf = closest_on(part, R.inverse() * (e.foot[i] - t));
+        if (facing(mf)) match[i] = mf, q = &e.foot[i];
+      }
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
       const double side = cp.normal.dot(match[i].away);
-      // r = n . (q - R c - t) - offset (n . away): point-to-tangent distance, the foot point fixed.
-      r[i] = nt.dot(e.top[i] - c - t) - offset * side;
-      if (two) {
-        // A wall facing the camera: its foot may be the silhouette (back light). Take the edge
-        // the point fits; the two differ by the wall's parallax, many sigmas away.
-        const Eigen::Vector2d away_t = R * match[i].away;
-        if (away_t.dot(e.eye_xy - (c + t)) > 0) {
-          const double rf = nt.dot(e.foot[i] - c - t) - offset * side;
-          if (std::abs(rf) < std::abs(r[i])) r[i] = rf;
-        }
-      }
+      // r = n . (q - R c - t) - offset (n . away): point-to-tangent distance, the seen point fixed.
+      r[i] = nt.dot(*q - c - t) - offset * side;
       nrm[i] = nt;
       J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side;
     }

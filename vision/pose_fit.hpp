@@ -53,13 +53,19 @@ struct FitOptions {
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of
-/// the part's top face (z = t), `foot[i]` with the table (z = 0; empty for t = 0). Where a wall
-/// faces the camera (the camera centre `eye_xy` lies outside the wall's plane) the silhouette is
-/// the wall's foot in back light, so either may be the seen edge; elsewhere only the top.
+/// the part's top face (z = t), `foot[i]` with the table (z = 0; empty for t = 0).
+/// Which edge is seen follows from the geometry, not from the fit: a bright top face (front
+/// light) is bounded by its top edge everywhere. A silhouette (a dark part on a bright table:
+/// back light; top, walls and foot all dark) is the outer envelope of the projected top and
+/// foot outlines: where a wall faces the camera (the camera centre `eye_xy` lies on its away
+/// side) the top edge projects inside the foot and the foot bounds it; elsewhere the top does.
+/// (Choosing per point whichever fits better lets a uniform offset plus a shift trade the facing
+/// walls' foot for their top: on a rectangle that is an exact second solution, 0.1 mm off.)
 struct EdgeSet {
   std::vector<Eigen::Vector2d> top, foot;
   std::vector<int> loop_of;                          // which image contour each point came from
   Eigen::Vector2d eye_xy = Eigen::Vector2d::Zero();  // camera centre over the table
+  bool silhouette = false;                           // the part seen dark on a bright table
   /// d top[i] / d (rvec, tvec) of the camera extrinsics (empty: no calibration covariance).
   std::vector<Eigen::Matrix<double, 2, 6>> d_extrinsics;
 };

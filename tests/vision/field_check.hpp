@@ -77,6 +77,9 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     const Eigen::Matrix<double, 6, 1> xi = llt.matrixL() * z;
     for (int k = 0; k < 3; ++k) real.rvec[k] += xi(k), real.tvec_mm[k] += xi(k + 3);
   }
+  // SRAM_FIELD_ONLY=SEED: only that scene is rendered and located (the draws above still run,
+  // so it is the same scene as in the full run).
+  if (std::getenv("SRAM_FIELD_ONLY") && std::strtoul(std::getenv("SRAM_FIELD_ONLY"), nullptr, 10) != seed) return;
   const cv::Mat img = render_scene(part, truth, real, so, &tr);
   const auto t1 = std::chrono::steady_clock::now();
   if (std::getenv("SRAM_TIMING")) std::printf("render %.1f ms\n", std::chrono::duration<double, std::milli>(t1 - t0).count());
