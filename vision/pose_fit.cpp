@@ -170,12 +170,18 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     res.pose = fit_pose(part, sub, start, o).pose;
   }
   const bool two = e.silhouette && e.foot.size() == n;
-  std::vector<Eigen::RowVector4d> J(n);
+  // A bright top face: where a wall faces the camera, the lit wall's band (between the top edge
+  // and the foot in the image) blurs into the edge and moves the seen edge outward by a share
+  // `band` of the band's width p (the parallax along the normal); `band` is fitted with the pose.
+  const bool banded = !e.silhouette && e.foot.size() == n;
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  using Mat5 = Eigen::Matrix<double, 5, 5>;
+  std::vector<Eigen::Matrix<double, 1, 5>> J(n);
   std::vector<Eigen::Vector2d> nrm(n);
   std::vector<double> r(n), w(n, 1.0);
   std::vector<Match> match(n);
   std::vector<char> in(n, 1);
-  double sigma = 0, offset = 0;
+  double sigma = 0, offset = 0, band = 0;
   bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
   auto linearise = [&](const Eigen::Vector3d& pose) {
     const Eigen::Rotation2Dd R(pose.z());
@@ -197,10 +203,12 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
       const double side = cp.normal.dot(match[i].away);
-      // r = n . (q - R c - t) - offset (n . away): point-to-tangent distance, the seen point fixed.
-      r[i] = nt.dot(*q - c - t) - offset * side;
+      const double p = banded && facing(match[i]) ? std::max(0.0, (R * match[i].away).dot(e.top[i] - e.foot[i])) : 0.0;
+      // r = n . (q - R c - t) - (offset + band p) (n . away): point-to-tangent distance, the seen
+      // point fixed.
+      r[i] = nt.dot(*q - c - t) - (offset + band * p) * side;
       nrm[i] = nt;
-      J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side;
+      J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side, -side * p;
     }
     std::vector<double> a(n);
     for (size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
@@ -213,17 +221,19 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   auto iterate = [&](int max_it) {
     for (int it = 0; it < max_it; ++it, ++res.iterations) {
       linearise(res.pose);
-      Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
-      Eigen::Vector4d g = Eigen::Vector4d::Zero();
+      Mat5 H = Mat5::Zero();
+      Vec5 g = Vec5::Zero();
+      H(4, 4) = 1e-9;  // no band (thin part, silhouette, no facing wall): band stays 0
       for (size_t i = 0; i < n; ++i) {
         if (w[i] == 0) continue;
         H += w[i] * J[i].transpose() * J[i];
         g += w[i] * J[i].transpose() * r[i];
       }
-      const Eigen::Vector4d d = -H.ldlt().solve(g);
+      const Vec5 d = -H.ldlt().solve(g);
       if (!d.allFinite()) return false;
       res.pose += d.head<3>();
       offset += d(3);
+      band += d(4);
       res.pose.z() = wrap_pi(res.pose.z());
       if (d.head<2>().norm() < 1e-6 && std::abs(d.z()) < 1e-8) return true;
     }
@@ -255,7 +265,8 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     res.converged = iterate(15);
   }
   linearise(res.pose);
-  Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+  Mat5 H = Mat5::Zero();
+  H(4, 4) = 1e-9;
   double sw = 0, swr2 = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!in[i]) continue;
@@ -264,10 +275,10 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     swr2 += w[i] * r[i] * r[i];
   }
   // Blocks of consecutive points along each loop (points arrive ordered along their loop).
-  Eigen::Matrix4d meat = Eigen::Matrix4d::Zero();
+  Mat5 meat = Mat5::Zero();
   int blocks = 0;
   for (size_t i = 0; i < n;) {
-    Eigen::Vector4d gb = Eigen::Vector4d::Zero();
+    Vec5 gb = Vec5::Zero();
     size_t j = i;
     for (; j < n && j < i + static_cast<size_t>(o.block) && e.loop_of[j] == e.loop_of[i]; ++j)
       if (in[j]) gb += w[j] * J[j].transpose() * r[j];
@@ -275,9 +286,9 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     ++blocks;
     i = j;
   }
-  const Eigen::Matrix4d Hi = H.inverse();
-  const Eigen::Matrix4d P_sandwich = Hi * meat * Hi * (blocks > 4 ? static_cast<double>(blocks) / (blocks - 4) : 1.0);
-  const Eigen::Matrix4d P_white = Hi * (swr2 / std::max(sw - 4, 1.0));
+  const Mat5 Hi = H.inverse();
+  const Mat5 P_sandwich = Hi * meat * Hi * (blocks > 5 ? static_cast<double>(blocks) / (blocks - 5) : 1.0);
+  const Mat5 P_white = Hi * (swr2 / std::max(sw - 5, 1.0));
   // How much the residuals' structure (correlation along the edge, local biases) inflates the
   // covariance over the white-noise one: the mean variance ratio of pose parameters.
   const Eigen::Matrix3d Pw3 = P_white.topLeftCorner<3, 3>();
@@ -286,12 +297,13 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
   if (!e.d_extrinsics.empty()) {
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
-    Eigen::Matrix<double, 4, 6> b = Eigen::Matrix<double, 4, 6>::Zero();
+    Eigen::Matrix<double, 5, 6> b = Eigen::Matrix<double, 5, 6>::Zero();
     for (size_t i = 0; i < n; ++i)
       if (in[i]) b += w[i] * J[i].transpose() * (nrm[i].transpose() * e.d_extrinsics[i]);
     res.d_pose_d_extrinsics = (-Hi * b).topRows<3>();
   }
   res.offset_mm = offset;
+  res.band = band;
   res.sigma_mm = sigma;
   res.rms_mm = std::sqrt(swr2 / std::max(sw, 1.0));
   res.inlier_fraction = sw / n;

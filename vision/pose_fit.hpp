@@ -77,6 +77,7 @@ struct FitResult {
   double sigma_mm = 0;                             // robust sigma of the residuals
   double rms_mm = 0;                               // RMS of the inliers' residuals
   double offset_mm = 0;                            // uniform outward offset of the seen edges
+  double band = 0;                                 // share of a lit facing wall's band in the seen edge
   double inlier_fraction = 0;                      // of the edge points
   double coverage = 0;                             // fraction of the outline with inliers on it
   double correlation_inflation = 1;                // sandwich / white-noise variance (mean over x, y, theta)
@@ -88,7 +89,8 @@ struct FitResult {
 
 /// Fits the part (all loops: outer and holes) to the edge points from `start`: Gauss-Newton with
 /// Huber weights, then hard rejection beyond reject_k sigmas and refit on the inliers. Unknowns:
-/// the pose and a uniform outward offset of the seen edges. Covariance: the sandwich
+/// the pose, a uniform outward offset of the seen edges and (bright top face, t > 0) the share of
+/// the facing walls' band in their seen edge. Covariance: the sandwich
 /// P = H^-1 (sum_b g_b g_b^T) H^-1 over blocks of `block` consecutive points along each loop,
 /// which grows with the residuals' correlation along the edge and with local biases (burrs,
 /// rough cut, shared pixels) where white noise s^2 H^-1 would not; never below s^2 H^-1.
