@@ -240,10 +240,13 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     return false;
   };
   iterate(o.max_iterations);
-  // Stage 2: reject points beyond reject_k robust sigmas (clutter, scratches, burrs), refit.
-  for (int round = 0; round < 2; ++round) {
+  // Stage 2: reject points beyond reject_k robust sigmas (clutter, scratches, burrs), refit;
+  // again until the inliers at the fitted pose are the ones it was fitted to (a closest point
+  // that changes piece at a corner or a neck can move a point across the limit), at most 3 rounds.
+  for (int round = 0; round < 3; ++round) {
     linearise(res.pose);
     const double lim = o.reject_k * sigma;
+    const std::vector<char> before = in;
     for (size_t i = 0; i < n; ++i) in[i] = std::abs(r[i]) <= lim;
     // Next to a stretch of outliers (an object touching the part, a reflection) the edge profile
     // still sees it within the search window, so the neighbouring points are biased though
@@ -261,6 +264,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       }
       in = keep;
     }
+    if (round > 0 && in == before) break;
     hard = true;
     res.converged = iterate(15);
   }
