@@ -143,9 +143,11 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     }
     ++st.refused;
     ++st.causes[ex.result().status + ": " + std::string(ex.what()).substr(0, 90)];
+    if (std::getenv("SRAM_FIELD_VERBOSE")) std::printf("seed %u refused: %s\n", seed, ex.what());
   } catch (const InputError& ex) {
     ++st.refused;
     ++st.causes[std::string(ex.what()).substr(0, 90)];
+    if (std::getenv("SRAM_FIELD_VERBOSE")) std::printf("seed %u refused: %s\n", seed, ex.what());
   }
 }
 
