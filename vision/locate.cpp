@@ -72,6 +72,11 @@ std::string quality_failure(const FitResult& f, const LocateOptions& o, double g
            "% needed)";
   if (f.inlier_fraction < o.min_inlier_fraction)
     return "only " + fmt(100 * f.inlier_fraction) + "% of the edge points lie on the outline";
+  // The uniform offset models an edge bias of a fraction of a pixel; millimetres of it fit another
+  // shape (a rectangle turned by 90 deg, grown by half the difference of its sides).
+  if (std::abs(f.offset_mm) > o.max_sigma_px * gsd)
+    return "the outline fits only when offset outward by " + fmt(f.offset_mm) + " mm (more than " + fmt(o.max_sigma_px) +
+           " px): not this part's outline";
   return "";
 }
 
