@@ -85,6 +85,11 @@ std::string quality_failure(const FitResult& f, const LocateOptions& o, double g
            "% needed)";
   if (f.inlier_fraction < o.min_inlier_fraction)
     return "only " + fmt(100 * f.inlier_fraction) + "% of the edge points lie on the outline";
+  // The uniform offset models an edge bias of a fraction of a pixel; millimetres of it fit another
+  // shape (a rectangle turned by 90 deg, grown by half the difference of its sides).
+  if (std::abs(f.offset_mm) > o.max_sigma_px * gsd)
+    return "the outline fits only when offset outward by " + fmt(f.offset_mm) + " mm (more than " + fmt(o.max_sigma_px) +
+           " px): not this part's outline";
   return "";
 }
 
@@ -210,6 +215,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   edges.top = intersect_plane(rays, cam.rvec, cam.tvec_mm, t);
   if (t > 0) edges.foot = intersect_plane(rays, cam.rvec, cam.tvec_mm, 0.0);
   edges.eye_xy = eye.head<2>();
+  edges.silhouette = !seg.bright_part;  // dark on bright: back light, every surface of the part dark
   if (edges.top.size() < 20)
     throw InputError("image: too few edge points on the part (" + std::to_string(edges.top.size()) + ")");
   if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {

@@ -164,6 +164,7 @@ Match closest_on(const PartIndex& part, const Vec2& q, bool use_grid) {
 EdgeSet every_nth(const EdgeSet& e, int every) {
   EdgeSet sub;
   sub.eye_xy = e.eye_xy;
+  sub.silhouette = e.silhouette;
   const size_t n = e.top.size();
   for (size_t i = 0; i < n; i += static_cast<size_t>(std::max(every, 1))) {
     sub.top.push_back(e.top[i]);
@@ -182,13 +183,19 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     // Converge on every 4th point first: the full set then needs two or three iterations.
     res.pose = fit_pose(part, every_nth(e, o.coarse_every), start, o).pose;
   }
-  const bool two = e.foot.size() == n;
-  std::vector<Eigen::RowVector4d> J(n);
+  const bool two = e.silhouette && e.foot.size() == n;
+  // A bright top face: where a wall faces the camera, the lit wall's band (between the top edge
+  // and the foot in the image) blurs into the edge and moves the seen edge outward by a share
+  // `band` of the band's width p (the parallax along the normal); `band` is fitted with the pose.
+  const bool banded = !e.silhouette && e.foot.size() == n;
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  using Mat5 = Eigen::Matrix<double, 5, 5>;
+  std::vector<Eigen::Matrix<double, 1, 5>> J(n);
   std::vector<Eigen::Vector2d> nrm(n);
   std::vector<double> r(n), w(n, 1.0);
   std::vector<Match> match(n);
   std::vector<char> in(n, 1);
-  double sigma = 0, offset = 0;
+  double sigma = 0, offset = 0, band = 0;
   bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
   std::vector<double> a(n);  // |r| for the median (reused: no allocation per iteration)
   auto linearise = [&](const Eigen::Vector3d& pose) {
@@ -196,24 +203,28 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(pose.z()).toRotationMatrix();
     const Eigen::Vector2d t = pose.head<2>();
     for (size_t i = 0; i < n; ++i) {
-      const Vec2 p = R.transpose() * (e.top[i] - t);  // point in the part frame
-      match[i] = closest_on(part, p, o.part_grid);
+      // A wall faces the camera where the camera centre lies on the away side of the outline.
+      auto facing = [&](const Match& m) {
+        return (R * m.away).dot(e.eye_xy - (R * m.cp.point + t)) > 0;
+      };
+      const Eigen::Vector2d* q = &e.top[i];
+      match[i] = closest_on(part, R.transpose() * (e.top[i] - t), o.part_grid);  // matched in the part frame
+      if (two && facing(match[i])) {
+        // A silhouette where the wall faces the camera: the foot bounds it. Its own closest point
+        // (the parallax has a component along the edge, which matters on small arcs); at a
+        // corner where the foot's match no longer faces the camera, the top's stays.
+        const Match mf = closest_on(part, R.transpose() * (e.foot[i] - t), o.part_grid);
+        if (facing(mf)) match[i] = mf, q = &e.foot[i];
+      }
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
       const double side = cp.normal.dot(match[i].away);
-      // r = n . (q - R c - t) - offset (n . away): point-to-tangent distance, the foot point fixed.
-      r[i] = nt.dot(e.top[i] - c - t) - offset * side;
-      if (two) {
-        // A wall facing the camera: its foot may be the silhouette (back light). Take the edge
-        // the point fits; the two differ by the wall's parallax, many sigmas away.
-        const Eigen::Vector2d away_t = R * match[i].away;
-        if (away_t.dot(e.eye_xy - (c + t)) > 0) {
-          const double rf = nt.dot(e.foot[i] - c - t) - offset * side;
-          if (std::abs(rf) < std::abs(r[i])) r[i] = rf;
-        }
-      }
+      const double p = banded && facing(match[i]) ? std::max(0.0, (R * match[i].away).dot(e.top[i] - e.foot[i])) : 0.0;
+      // r = n . (q - R c - t) - (offset + band p) (n . away): point-to-tangent distance, the seen
+      // point fixed.
+      r[i] = nt.dot(*q - c - t) - (offset + band * p) * side;
       nrm[i] = nt;
-      J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side;
+      J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side, -side * p;
     }
     for (size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
     std::nth_element(a.begin(), a.begin() + n / 2, a.end());
@@ -225,27 +236,32 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   auto iterate = [&](int max_it) {
     for (int it = 0; it < max_it; ++it, ++res.iterations) {
       linearise(res.pose);
-      Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
-      Eigen::Vector4d g = Eigen::Vector4d::Zero();
+      Mat5 H = Mat5::Zero();
+      Vec5 g = Vec5::Zero();
+      H(4, 4) = 1e-9;  // no band (thin part, silhouette, no facing wall): band stays 0
       for (size_t i = 0; i < n; ++i) {
         if (w[i] == 0) continue;
         H += w[i] * J[i].transpose() * J[i];
         g += w[i] * J[i].transpose() * r[i];
       }
-      const Eigen::Vector4d d = -H.ldlt().solve(g);
+      const Vec5 d = -H.ldlt().solve(g);
       if (!d.allFinite()) return false;
       res.pose += d.head<3>();
       offset += d(3);
+      band += d(4);
       res.pose.z() = wrap_pi(res.pose.z());
       if (d.head<2>().norm() < 1e-6 && std::abs(d.z()) < 1e-8) return true;
     }
     return false;
   };
   iterate(o.max_iterations);
-  // Stage 2: reject points beyond reject_k robust sigmas (clutter, scratches, burrs), refit.
-  for (int round = 0; round < 2; ++round) {
+  // Stage 2: reject points beyond reject_k robust sigmas (clutter, scratches, burrs), refit;
+  // again until the inliers at the fitted pose are the ones it was fitted to (a closest point
+  // that changes piece at a corner or a neck can move a point across the limit), at most 3 rounds.
+  for (int round = 0; round < 3; ++round) {
     linearise(res.pose);
     const double lim = o.reject_k * sigma;
+    const std::vector<char> before = in;
     for (size_t i = 0; i < n; ++i) in[i] = std::abs(r[i]) <= lim;
     // Next to a stretch of outliers (an object touching the part, a reflection) the edge profile
     // still sees it within the search window, so the neighbouring points are biased though
@@ -263,11 +279,13 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       }
       in = keep;
     }
+    if (round > 0 && in == before) break;
     hard = true;
     res.converged = iterate(15);
   }
   linearise(res.pose);
-  Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+  Mat5 H = Mat5::Zero();
+  H(4, 4) = 1e-9;
   double sw = 0, swr2 = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!in[i]) continue;
@@ -276,10 +294,10 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     swr2 += w[i] * r[i] * r[i];
   }
   // Blocks of consecutive points along each loop (points arrive ordered along their loop).
-  Eigen::Matrix4d meat = Eigen::Matrix4d::Zero();
+  Mat5 meat = Mat5::Zero();
   int blocks = 0;
   for (size_t i = 0; i < n;) {
-    Eigen::Vector4d gb = Eigen::Vector4d::Zero();
+    Vec5 gb = Vec5::Zero();
     size_t j = i;
     for (; j < n && j < i + static_cast<size_t>(o.block) && e.loop_of[j] == e.loop_of[i]; ++j)
       if (in[j]) gb += w[j] * J[j].transpose() * r[j];
@@ -287,9 +305,9 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     ++blocks;
     i = j;
   }
-  const Eigen::Matrix4d Hi = H.inverse();
-  const Eigen::Matrix4d P_sandwich = Hi * meat * Hi * (blocks > 4 ? static_cast<double>(blocks) / (blocks - 4) : 1.0);
-  const Eigen::Matrix4d P_white = Hi * (swr2 / std::max(sw - 4, 1.0));
+  const Mat5 Hi = H.inverse();
+  const Mat5 P_sandwich = Hi * meat * Hi * (blocks > 5 ? static_cast<double>(blocks) / (blocks - 5) : 1.0);
+  const Mat5 P_white = Hi * (swr2 / std::max(sw - 5, 1.0));
   // How much the residuals' structure (correlation along the edge, local biases) inflates the
   // covariance over the white-noise one: the mean variance ratio of pose parameters.
   const Eigen::Matrix3d Pw3 = P_white.topLeftCorner<3, 3>();
@@ -298,12 +316,13 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
   if (!e.d_extrinsics.empty()) {
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
-    Eigen::Matrix<double, 4, 6> b = Eigen::Matrix<double, 4, 6>::Zero();
+    Eigen::Matrix<double, 5, 6> b = Eigen::Matrix<double, 5, 6>::Zero();
     for (size_t i = 0; i < n; ++i)
       if (in[i]) b += w[i] * J[i].transpose() * (nrm[i].transpose() * e.d_extrinsics[i]);
     res.d_pose_d_extrinsics = (-Hi * b).topRows<3>();
   }
   res.offset_mm = offset;
+  res.band = band;
   res.sigma_mm = sigma;
   res.rms_mm = std::sqrt(swr2 / std::max(sw, 1.0));
   res.inlier_fraction = sw / n;

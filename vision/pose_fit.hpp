@@ -63,13 +63,19 @@ struct FitOptions {
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of
-/// the part's top face (z = t), `foot[i]` with the table (z = 0; empty for t = 0). Where a wall
-/// faces the camera (the camera centre `eye_xy` lies outside the wall's plane) the silhouette is
-/// the wall's foot in back light, so either may be the seen edge; elsewhere only the top.
+/// the part's top face (z = t), `foot[i]` with the table (z = 0; empty for t = 0).
+/// Which edge is seen follows from the geometry, not from the fit: a bright top face (front
+/// light) is bounded by its top edge everywhere. A silhouette (a dark part on a bright table:
+/// back light; top, walls and foot all dark) is the outer envelope of the projected top and
+/// foot outlines: where a wall faces the camera (the camera centre `eye_xy` lies on its away
+/// side) the top edge projects inside the foot and the foot bounds it; elsewhere the top does.
+/// (Choosing per point whichever fits better lets a uniform offset plus a shift trade the facing
+/// walls' foot for their top: on a rectangle that is an exact second solution, 0.1 mm off.)
 struct EdgeSet {
   std::vector<Eigen::Vector2d> top, foot;
   std::vector<int> loop_of;                          // which image contour each point came from
   Eigen::Vector2d eye_xy = Eigen::Vector2d::Zero();  // camera centre over the table
+  bool silhouette = false;                           // the part seen dark on a bright table
   /// d top[i] / d (rvec, tvec) of the camera extrinsics (empty: no calibration covariance).
   std::vector<Eigen::Matrix<double, 2, 6>> d_extrinsics;
 };
@@ -84,6 +90,7 @@ struct FitResult {
   double sigma_mm = 0;                             // robust sigma of the residuals
   double rms_mm = 0;                               // RMS of the inliers' residuals
   double offset_mm = 0;                            // uniform outward offset of the seen edges
+  double band = 0;                                 // share of a lit facing wall's band in the seen edge
   double inlier_fraction = 0;                      // of the edge points
   double coverage = 0;                             // fraction of the outline with inliers on it
   double correlation_inflation = 1;                // sandwich / white-noise variance (mean over x, y, theta)
@@ -95,7 +102,8 @@ struct FitResult {
 
 /// Fits the part (all loops: outer and holes) to the edge points from `start`: Gauss-Newton with
 /// Huber weights, then hard rejection beyond reject_k sigmas and refit on the inliers. Unknowns:
-/// the pose and a uniform outward offset of the seen edges. Covariance: the sandwich
+/// the pose, a uniform outward offset of the seen edges and (bright top face, t > 0) the share of
+/// the facing walls' band in their seen edge. Covariance: the sandwich
 /// P = H^-1 (sum_b g_b g_b^T) H^-1 over blocks of `block` consecutive points along each loop,
 /// which grows with the residuals' correlation along the edge and with local biases (burrs,
 /// rough cut, shared pixels) where white noise s^2 H^-1 would not; never below s^2 H^-1.
