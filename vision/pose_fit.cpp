@@ -30,20 +30,6 @@ void polygon_raw(const std::vector<Eigen::Vector2d>& p, double& a, Eigen::Vector
 
 double wrap_pi(double a) { return std::remainder(a, 2 * M_PI); }
 
-// Closest point over every loop of the part, with the unit normal pointing away from the
-// material there (loops keep the part on their left, so it is right of the tangent).
-ClosestPoint closest_on_part(const Part& part, const Vec2& q, Vec2& away) {
-  ClosestPoint best = closest_point(part.outer, q);
-  const Loop* on = &part.outer;
-  for (const Loop& h : part.holes) {
-    ClosestPoint c = closest_point(h, q);
-    if (c.distance < best.distance) best = c, on = &h;
-  }
-  const Vec2 t = tangent_at((*on)[best.primitive], best.s);
-  away = Vec2(t.y(), -t.x());
-  return best;
-}
-
 }  // namespace
 
 AreaMoments area_moments(const std::vector<Eigen::Vector2d>& outer,

@@ -1,6 +1,7 @@
 #include "app/web/web_server.hpp"
 
 #include <arpa/inet.h>
+#include <chrono>
 #include <cmath>
 
 #include <filesystem>
@@ -153,12 +154,28 @@ WebServer::~WebServer() {
 void WebServer::start() {
   port_ = config_.port == 0 ? server_->bind_to_any_port(config_.host) : (server_->bind_to_port(config_.host, config_.port) ? config_.port : -1);
   if (port_ <= 0) throw std::runtime_error("--bind " + config_.host + ":" + std::to_string(config_.port) + ": cannot bind (in use or not an address of this machine)");
-  thread_ = std::thread([this] { server_->listen_after_bind(); });
+  listener_done_ = false;
+  thread_ = std::thread([this] {
+    server_->listen_after_bind();
+    listener_done_ = true;
+  });
+  wait_listening();
+}
+
+// httplib's stop() does nothing until listen_after_bind() has marked the server running; a stop()
+// before that point (a short-lived server on a loaded machine) would leave the listening thread
+// in accept() for ever, and stop() in join(). So start() returns only once it is running (or the
+// listener has failed), bounded in time.
+void WebServer::wait_listening() {
+  for (int i = 0; i < 10000 && !server_->is_running() && !listener_done_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 void WebServer::stop() {
   if (hub_) hub_->stop();  // ends the event streams, so that the workers return
-  if (server_) server_->stop();
+  if (server_ && thread_.joinable()) {
+    wait_listening();
+    server_->stop();
+  }
   if (thread_.joinable()) thread_.join();
 }
 

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <atomic>
 #include <thread>
 #include <vector>
 
@@ -96,6 +97,8 @@ class WebServer {
   nlohmann::json last_seed_ = nullptr;
   int port_ = 0;
   std::thread thread_;
+  std::atomic<bool> listener_done_{false};  // listen_after_bind() returned
+  void wait_listening();
 };
 
 }  // namespace sram::web

@@ -170,7 +170,9 @@ TEST(Realtime, ShortJobOnThreadsWithStatistics) {
   EXPECT_EQ(s.estimator.samples, n);
   // The loop used estimates at most a few worker periods old (0.04 s each) once they came.
   EXPECT_LT(s.loop.estimate_age_ms.p50, 200.0);
-  if (!s.loop.fifo) EXPECT_NE(s.loop.realtime_note.find("SCHED_FIFO"), std::string::npos);
+  if (!s.loop.fifo) {
+    EXPECT_NE(s.loop.realtime_note.find("SCHED_FIFO"), std::string::npos);
+  }
   // The threaded run sees the same physics as the lock-step one, so it converges as well.
   const Vec4 e = rt.estimate().rho - j.rho_true;
   EXPECT_LT(std::abs(e[kDx]), 0.1);

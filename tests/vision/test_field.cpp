@@ -51,7 +51,9 @@ TEST(PartSymmetries, SamePlacementAgreesWithTheBruteForce) {
     const Eigen::Vector3d turned = equivalent_poses(half, pose)[0];
     const Eigen::Vector3d turned_rad(turned.x(), turned.y(), turned.z() * M_PI / 180);
     EXPECT_EQ(same_placement(part, index, rad, part, index, turned_rad, 0.05), has_rotation(sym, 180));
-    if (!has_rotation(sym, 180)) EXPECT_GT(placement_defect_mm(part, rad, index, turned_rad), 1.0);
+    if (!has_rotation(sym, 180)) {
+      EXPECT_GT(placement_defect_mm(part, rad, index, turned_rad), 1.0);
+    }
     // The same pose is always the same placement; a 0.2 mm shift never is.
     EXPECT_TRUE(same_placement(part, index, rad, part, index, rad, 1e-9));
     EXPECT_FALSE(same_placement(part, index, rad, part, index, rad + Eigen::Vector3d(0.2, 0, 0), 0.05));
