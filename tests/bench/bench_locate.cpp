@@ -35,7 +35,9 @@ BENCHMARK(BM_LocatePart)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportA
 
 // The figure: one locate at 1600x1200 (0.147 mm/px from 900 mm) of a realistic image of
 // a 3 mm part (front light, clutter touching it, scratches, burrs, noise, JPEG): both faces tried.
-void BM_LocateField1600(benchmark::State& state) {
+// reference: the locator's reference path (every start refined on all points, every loop queried
+// for each closest point), the fast path's before, measured side by side.
+void locate_field_1600(benchmark::State& state, bool reference) {
   const sram::CameraModel cam = sram::look_at_camera(1600, 1200, {0, 0, 900}, {0, 0}, 0.147, {-0.06, 0.02, 0, 0, 0});
   const sram::Part part = bench_part();
   sram::SceneOptions so;
@@ -44,31 +46,18 @@ void BM_LocateField1600(benchmark::State& state) {
   const cv::Mat img = sram::render_scene(part, {12.5, -7.25, 37}, cam, so);
   sram::LocateOptions lo;
   lo.thickness_mm = 3;
+  if (reference) {
+    lo.screen_candidates = false;
+    lo.fit.part_grid = false;
+  }
   for (auto _ : state) {
     sram::LocateResult r = sram::locate_part(img, part, cam, lo);
     benchmark::DoNotOptimize(r);
   }
 }
+void BM_LocateField1600(benchmark::State& state) { locate_field_1600(state, false); }
 BENCHMARK(BM_LocateField1600)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
-
-// The same with the locator's reference path (every start refined on all points, every loop
-// queried for each closest point): the fast path's before, measured side by side.
-void BM_LocateField1600Reference(benchmark::State& state) {
-  const sram::CameraModel cam = sram::look_at_camera(1600, 1200, {0, 0, 900}, {0, 0}, 0.147, {-0.06, 0.02, 0, 0, 0});
-  const sram::Part part = bench_part();
-  sram::SceneOptions so;
-  so.thickness_mm = 3;
-  so.light = state.range(0) ? sram::SceneOptions::Light::Back : sram::SceneOptions::Light::Front;
-  const cv::Mat img = sram::render_scene(part, {12.5, -7.25, 37}, cam, so);
-  sram::LocateOptions lo;
-  lo.thickness_mm = 3;
-  lo.screen_candidates = false;
-  lo.fit.part_grid = false;
-  for (auto _ : state) {
-    sram::LocateResult r = sram::locate_part(img, part, cam, lo);
-    benchmark::DoNotOptimize(r);
-  }
-}
+void BM_LocateField1600Reference(benchmark::State& state) { locate_field_1600(state, true); }
 BENCHMARK(BM_LocateField1600Reference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_RenderScene1600(benchmark::State& state) {

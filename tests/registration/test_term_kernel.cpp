@@ -47,6 +47,24 @@ std::vector<Case> cases() {
   return c;
 }
 
+// A random state, then an observation whose tool centre lies r_min..r_max from the case's
+// feature point, in a random direction, with a random contact normal and force (3 +- 1 N).
+Vec4 random_state(std::uniform_real_distribution<double>& U, std::mt19937& rng) {
+  return Vec4(3 * U(rng), 3 * U(rng), 0.2 * U(rng), 1.0 * U(rng));
+}
+
+Observation random_observation(const Case& c, const StateFrame& x, std::uniform_real_distribution<double>& U,
+                               std::mt19937& rng) {
+  const double phi = M_PI * U(rng);
+  const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
+  Observation o;
+  o.p_t = x.R * (c.feature.p + dist * Vec2(std::cos(phi), std::sin(phi))) + x.rho.head<2>();
+  const double ang = M_PI * U(rng);
+  o.u_n = Vec2(std::cos(ang), std::sin(ang));
+  o.force_N = 3.0 + U(rng);
+  return o;
+}
+
 double rel(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).cwiseAbs().maxCoeff() / std::max(1e-300, b.cwiseAbs().maxCoeff());
 }
@@ -60,15 +78,9 @@ TEST(TermKernel, EqualsTheReferenceKernel) {
   for (const Case& c : cases()) {
     for (int trial = 0; trial < 200; ++trial) {
       SCOPED_TRACE(c.name + " " + std::to_string(trial));
-      const Vec4 rho(3 * U(rng), 3 * U(rng), 0.2 * U(rng), 1.0 * U(rng));
+      const Vec4 rho = random_state(U, rng);
       const StateFrame x(rho);
-      const double phi = M_PI * U(rng);
-      const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
-      Observation o;
-      o.p_t = x.R * (c.feature.p + dist * Vec2(std::cos(phi), std::sin(phi))) + rho.head<2>();
-      const double ang = M_PI * U(rng);
-      o.u_n = Vec2(std::cos(ang), std::sin(ang));
-      o.force_N = 3.0 + U(rng);
+      const Observation o = random_observation(c, x, U, rng);
 
       TermSums fast;
       ASSERT_TRUE(add_exact_term(o, x, tool(), c.feature, S_inv, &fast));
@@ -152,15 +164,9 @@ TEST(TermKernel, IsotropicShortcutEqualsTheGeneralForm) {
   for (const Case& c : cases()) {
     for (int trial = 0; trial < 200; ++trial) {
       SCOPED_TRACE(c.name + " " + std::to_string(trial));
-      const Vec4 rho(3 * U(rng), 3 * U(rng), 0.2 * U(rng), 1.0 * U(rng));
+      const Vec4 rho = random_state(U, rng);
       const StateFrame x(rho);
-      const double phi = M_PI * U(rng);
-      const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
-      Observation o;
-      o.p_t = x.R * (c.feature.p + dist * Vec2(std::cos(phi), std::sin(phi))) + rho.head<2>();
-      const double ang = M_PI * U(rng);
-      o.u_n = Vec2(std::cos(ang), std::sin(ang));
-      o.force_N = 3.0 + U(rng);
+      const Observation o = random_observation(c, x, U, rng);
       TermSums iso, general;
       ASSERT_TRUE(add_exact_term(o, x, tool(), c.feature, S_inv, &iso));
       ASSERT_TRUE(add_exact_term_general(o, x, tool(), c.feature, S_inv, &general));
