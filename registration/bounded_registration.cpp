@@ -2,7 +2,9 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <utility>
 
 #include "registration/error.hpp"
@@ -45,8 +47,68 @@ BoundedRegistration::BoundedRegistration(std::shared_ptr<const CadModel> model, 
   b_ = P0_inv_ * config_.rho0;
   if (!(bounded_.wear_sigma_mm_per_sqrt_m >= 0.0) || !std::isfinite(bounded_.wear_sigma_mm_per_sqrt_m))
     throw InputError(located("bounded registration config", 0, "wear sigma must be >= 0 mm/sqrt(m)"));
-  wear_ = bounded_.wear_sigma_mm_per_sqrt_m > 0.0;
+  if (!(bounded_.wear_rate_sigma_mm_per_m >= 0.0) || !std::isfinite(bounded_.wear_rate_sigma_mm_per_m))
+    throw InputError(located("bounded registration config", 0, "wear rate sigma must be >= 0 mm/m"));
+  wear_ = bounded_.models_wear();
   I_prior_ = P0_inv_;
+  if (bounded_.wear_rate_sigma_mm_per_m > 0.0) {
+    WearRateConfig rc;
+    rc.rate_mm_per_m = bounded_.wear_rate_mm_per_m;
+    rc.rate_sigma_mm_per_m = bounded_.wear_rate_sigma_mm_per_m;
+    rc.rate_walk_mm_per_m_per_sqrt_m = bounded_.wear_rate_walk_mm_per_m_per_sqrt_m;
+    rc.dr_walk_mm_per_sqrt_m = bounded_.wear_sigma_mm_per_sqrt_m;
+    rate_.emplace(config_.rho0, config_.P0, rc);  // validates rc
+    s_window_.reserve(bounded_.window + bounded_.fold_chunk + 64);
+    rho_now_ = window_->rho();
+  }
+}
+
+void BoundedRegistration::set_rho(const Vec4& rho) {
+  if (!rate_) {
+    window_->set_rho(rho);
+    return;
+  }
+  // rho is the estimate now: the window holds it at its reference, ahead = machined - s_ref.
+  const double ahead = machined_mm_ - s_ref_;
+  Vec4 y = rho;
+  y[kDr] -= rate_->rate_given(window_->rho()) * ahead / 1000.0;
+  window_->set_rho(y);
+  update_rho_now();
+}
+
+void BoundedRegistration::update_rho_now() { rho_now_ = rate_->state_ahead(window_->rho(), machined_mm_ - s_ref_).head<4>(); }
+
+void BoundedRegistration::rereference() {
+  double s_new = machined_mm_;
+  if (!s_window_.empty()) {
+    double sum = 0.0;
+    for (double s : s_window_) sum += s;
+    s_new = sum / static_cast<double>(s_window_.size());
+  }
+  const double ds = s_new - s_ref_;
+  if (ds == 0.0) return;
+  // The window's estimate moves with the prior: its dr by the rate it implies.
+  Vec4 y = window_->rho();
+  y[kDr] += rate_->rate_given(y) * ds / 1000.0;
+  rate_->predict(ds);
+  s_ref_ = s_new;
+  Vec4 m;
+  Mat4 P;
+  rate_->marginal(&m, &P);
+  window_->set_prior(m, P);
+  window_->set_rho(y);
+  A_ = inverse_spd(P);
+  b_ = A_ * m;
+}
+
+bool BoundedRegistration::wear_rate(double* rate_mm_per_m, double* sigma_mm_per_m) const {
+  if (!rate_) return false;
+  const double ahead = machined_mm_ - s_ref_;
+  *rate_mm_per_m = -rate_->state_ahead(window_->rho(), ahead)(kRate);
+  const double sigma_c = config_.stiffness_rel_sigma * 1000.0 / config_.tool.stiffness_N_per_m;
+  const Mat5 P = rate_->covariance(window_equations(), sigma_c, ahead);
+  *sigma_mm_per_m = std::sqrt(std::max(0.0, P(kRate, kRate)));
+  return true;
 }
 
 void BoundedRegistration::advance(double ds_mm) {
@@ -56,6 +118,11 @@ void BoundedRegistration::advance(double ds_mm) {
 
 void BoundedRegistration::predict_wear() {
   if (!wear_ || !(pending_mm_ > 0.0)) return;
+  if (rate_) {  // the prior is carried to the window's reference by rereference()
+    machined_mm_ += pending_mm_;
+    pending_mm_ = 0.0;
+    return;
+  }
   const double sigma = bounded_.wear_sigma_mm_per_sqrt_m;
   const double q = sigma * sigma * pending_mm_ / 1000.0;  // mm^2 over pending_mm_ of edge
   machined_mm_ += pending_mm_;
@@ -77,7 +144,10 @@ void BoundedRegistration::predict_wear() {
   window_->set_prior(m, Sigma);
 }
 
-void BoundedRegistration::add(const Observation& obs) { window_->add(obs); }
+void BoundedRegistration::add(const Observation& obs) {
+  window_->add(obs);
+  if (rate_) s_window_.push_back(machined_mm());
+}
 
 Vec4 BoundedRegistration::prior_mean() const { return A_.llt().solve(b_); }
 
@@ -96,6 +166,23 @@ void BoundedRegistration::fold() {
           : evaluate_robust_cost(chunk, chunk_features, rho_k, rho_k, Mat4::Zero(), S_inv_, config_.tool,
                                  config_.contact_model, config_.robust, true);
 
+  if (rate_) {
+    // The chunk observed rho at its mean machined length, age mm before the window's reference.
+    double sum = 0.0;
+    for (size_t i = 0; i < n; ++i) sum += s_window_[i];
+    rate_->fold(ne, rho_k, s_ref_ - sum / static_cast<double>(n));
+    s_window_.erase(s_window_.begin(), s_window_.begin() + static_cast<std::ptrdiff_t>(n));
+    folded_ += n;
+    RegistrationConfig c = config_;
+    rate_->marginal(&c.rho0, &c.P0);
+    A_ = inverse_spd(c.P0);
+    b_ = A_ * c.rho0;
+    auto next = std::make_unique<Registration>(model_, c);
+    for (size_t i = n; i < obs.size(); ++i) next->add(obs[i]);
+    next->set_rho(rho_k);
+    window_ = std::move(next);
+    return;
+  }
   // Second-order term of the chunk: its full Hessian unless that breaks positive definiteness.
   Mat4 H_k = symmetric(ne.hessian);
   if (!positive_definite(A_ + H_k)) H_k = symmetric(ne.information);
@@ -119,13 +206,21 @@ void BoundedRegistration::fold() {
 UpdateReport BoundedRegistration::update() {
   predict_wear();
   while (window_->size() >= bounded_.window + bounded_.fold_chunk) fold();
-  return window_->update();
+  if (!rate_) return window_->update();
+  rereference();
+  const UpdateReport r = window_->update();
+  update_rho_now();
+  return r;
 }
 
 SolveReport BoundedRegistration::solve(int max_iterations, double tolerance) {
   predict_wear();
   while (window_->size() >= bounded_.window + bounded_.fold_chunk) fold();
-  return window_->solve(max_iterations, tolerance);
+  if (!rate_) return window_->solve(max_iterations, tolerance);
+  rereference();
+  const SolveReport r = window_->solve(max_iterations, tolerance);
+  update_rho_now();
+  return r;
 }
 
 NormalEquations BoundedRegistration::window_equations() const { return window_->observation_terms(true); }
@@ -140,12 +235,17 @@ Covariance BoundedRegistration::covariance_parts() const {
 }
 
 Mat4 BoundedRegistration::covariance(bool* full_hessian) const {
+  if (rate_) return rate_->covariance(window_equations(), 0.0, machined_mm_ - s_ref_, full_hessian).topLeftCorner<4, 4>();
   const Covariance c = covariance_parts();
   if (full_hessian) *full_hessian = c.full_hessian;
   return c.P;
 }
 
 Mat4 BoundedRegistration::honest_covariance(bool* full_hessian) const {
+  if (rate_) {
+    const double sigma_c = config_.stiffness_rel_sigma * 1000.0 / config_.tool.stiffness_N_per_m;  // mm/N
+    return rate_->covariance(window_equations(), sigma_c, machined_mm_ - s_ref_, full_hessian).topLeftCorner<4, 4>();
+  }
   const Covariance c = covariance_parts();
   if (full_hessian) *full_hessian = c.full_hessian;
   return with_stiffness_consider(c, config_.tool, config_.stiffness_rel_sigma);

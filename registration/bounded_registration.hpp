@@ -56,8 +56,11 @@
 #pragma once
 
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include "registration/registration.hpp"
+#include "registration/wear_rate_state.hpp"
 
 namespace sram {
 
@@ -72,6 +75,14 @@ struct BoundedConfig {
   size_t fold_chunk = 250;
   /// Random-walk intensity of dr per machined length, mm / sqrt(m) (0: dr constant, the paper).
   double wear_sigma_mm_per_sqrt_m = 0.0;
+  /// Wear rate as a state (wear_rate_state.hpp), on when wear_rate_sigma_mm_per_m > 0: the
+  /// expected wear (radius loss per m machined, the prior mean of -v), its 1-sigma, and the
+  /// random-walk intensity of the rate. wear_sigma_mm_per_sqrt_m is then dr's own walk on top.
+  double wear_rate_mm_per_m = 0.0;
+  double wear_rate_sigma_mm_per_m = 0.0;
+  double wear_rate_walk_mm_per_m_per_sqrt_m = 0.0;
+  /// True when dr is predicted with the machined length (either wear model).
+  bool models_wear() const { return wear_sigma_mm_per_sqrt_m > 0.0 || wear_rate_sigma_mm_per_m > 0.0; }
 };
 
 /// sigma_wear (mm/sqrt(m)) for a tool that wears at wear_mm_per_m (>= 0) while the data give
@@ -98,8 +109,13 @@ class BoundedRegistration {
   /// Newton steps on window + folded prior until converged (folds first if due).
   SolveReport solve(int max_iterations = 50, double tolerance = 1e-9);
 
-  const Vec4& rho() const { return window_->rho(); }
-  void set_rho(const Vec4& rho) { window_->set_rho(rho); }
+  /// The estimate now (with the rate state: carried from the window's reference to the machined
+  /// length of the last update by the estimated rate).
+  const Vec4& rho() const { return rate_ ? rho_now_ : window_->rho(); }
+  void set_rho(const Vec4& rho);
+  /// With the rate state: the wear rate (-v, mm of radius per m machined) and its honest 1-sigma
+  /// as of the last update; false (outputs untouched) without it.
+  bool wear_rate(double* rate_mm_per_m, double* sigma_mm_per_m) const;
   /// Eq. 17 over all observations seen (folded and window), mm^2 and rad^2.
   Mat4 covariance(bool* full_hessian = nullptr) const;
   /// covariance() plus the stiffness consider term (Registration::honest_covariance()).
@@ -108,7 +124,8 @@ class BoundedRegistration {
   size_t size() const { return folded_ + window_->size(); }  // all observations seen
   size_t folded() const { return folded_; }
   size_t window_size() const { return window_->size(); }
-  /// The folded prior as the window sees it: A = P0^-1 + sum H_k and its mean m.
+  /// The folded prior as the window sees it: A = P0^-1 + sum H_k and its mean m (with the rate
+  /// state: the information of its marginal over rho at the window's reference).
   const Mat4& prior_information() const { return A_; }
   Vec4 prior_mean() const;
   const RegistrationConfig& config() const { return config_; }
@@ -117,6 +134,10 @@ class BoundedRegistration {
   void fold();
   // Applies the wear prediction for pending_mm_ (the header's Kalman prediction).
   void predict_wear();
+  // Rate state: moves the window's reference to the mean machined length of its observations
+  // (predicting the prior and the window's rho there) and sets the window's prior.
+  void rereference();
+  void update_rho_now();
   // Window terms (no prior) at the window's rho, with its current correspondences.
   NormalEquations window_equations() const;
   Covariance covariance_parts() const;
@@ -136,6 +157,13 @@ class BoundedRegistration {
   bool wear_ = false;
   Mat4 I_prior_ = Mat4::Zero();   // P0^-1 + sum_k I_k, predicted with the wear
   double pending_mm_ = 0.0, machined_mm_ = 0.0;
+  // Wear rate state (only with bounded_.wear_rate_sigma_mm_per_m > 0): the folded prior over
+  // [rho, v] at the window's reference s_ref_, the machined length of each window observation
+  // and the estimate carried to machined_mm_.
+  std::optional<WearRatePrior> rate_;
+  std::vector<double> s_window_;
+  double s_ref_ = 0.0;
+  Vec4 rho_now_ = Vec4::Zero();
 };
 
 }  // namespace sram

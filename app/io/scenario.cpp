@@ -242,6 +242,9 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "gate_probability" << YAML::Value << s.gate_probability << YAML::Key << "gate_max_consecutive"
     << YAML::Value << s.gate_max_consecutive << YAML::Key << "wear_rate_mm_per_m" << YAML::Value << s.wear_rate_mm_per_m
     << YAML::Key << "wear_process_sigma_mm_per_sqrt_m" << YAML::Value << s.wear_process_sigma_mm_per_sqrt_m
+    << YAML::Key << "wear_rate_state" << YAML::Value << s.wear_rate_state << YAML::Key << "wear_rate_sigma_mm_per_m"
+    << YAML::Value << s.wear_rate_sigma_mm_per_m << YAML::Key << "wear_rate_walk_mm_per_m_per_sqrt_m" << YAML::Value
+    << s.wear_rate_walk_mm_per_m_per_sqrt_m
     << YAML::Key << "mismatch_detector" << YAML::Value << s.mismatch_detector << YAML::Key << "mismatch_false_alarm"
     << YAML::Value << s.mismatch_false_alarm << YAML::Key << "mismatch_min_size_mm" << YAML::Value
     << s.mismatch_min_size_mm << YAML::EndMap;
@@ -389,6 +392,10 @@ Scenario parse_scenario(const std::string& text, const std::string& yaml_path,
   s.wear_rate_mm_per_m = r.number("sram.wear_rate_mm_per_m", s.wear_rate_mm_per_m, 0, 100);
   s.wear_process_sigma_mm_per_sqrt_m =
       r.number("sram.wear_process_sigma_mm_per_sqrt_m", s.wear_process_sigma_mm_per_sqrt_m, -1, 100);
+  s.wear_rate_state = r.flag("sram.wear_rate_state", s.wear_rate_state);
+  s.wear_rate_sigma_mm_per_m = r.number("sram.wear_rate_sigma_mm_per_m", s.wear_rate_sigma_mm_per_m, -1, 100);
+  s.wear_rate_walk_mm_per_m_per_sqrt_m =
+      r.number("sram.wear_rate_walk_mm_per_m_per_sqrt_m", s.wear_rate_walk_mm_per_m_per_sqrt_m, -1, 100);
   s.mismatch_detector = r.flag("sram.mismatch_detector", s.mismatch_detector);
   s.mismatch_false_alarm = r.number("sram.mismatch_false_alarm", s.mismatch_false_alarm, 1e-9, 0.5);
   s.mismatch_min_size_mm = r.number("sram.mismatch_min_size_mm", s.mismatch_min_size_mm, 0, 100);

@@ -66,6 +66,9 @@ struct Scenario {
   int gate_max_consecutive = 25;                  // rejections in a row before re-admission
   double wear_rate_mm_per_m = 0;                  // tool wear the estimator expects (sets the random walk)
   double wear_process_sigma_mm_per_sqrt_m = -1;   // dr random walk; < 0: derived from wear_rate_mm_per_m
+  bool wear_rate_state = true;                    // with wear_rate_mm_per_m > 0: the rate is a state
+  double wear_rate_sigma_mm_per_m = -1;           // its prior 1-sigma; < 0: wear_rate_mm_per_m (100%)
+  double wear_rate_walk_mm_per_m_per_sqrt_m = -1; // its random walk; < 0: rate sigma / sqrt(100 m)
   bool mismatch_detector = true;                  // model-mismatch detector in summary.json
   double mismatch_false_alarm = 0.01;             // probability of any alarm on a consistent lap
   double mismatch_min_size_mm = 0.02;             // smaller offsets are not reported

@@ -100,9 +100,17 @@ nlohmann::json summary_json(const SimulationReport& r) {
   // issue 12: estimator
   const GateConfig gate = gate_config(r.setup.scenario);
   if (gate.enabled()) j["gating"] = gating_json(r.sram.gate, gate);
-  if (wear_sigma(r.setup.scenario) > 0.0)
+  if (bounded_config(r.setup.scenario).models_wear()) {
     j["wear_state"] = {{"sigma_mm_per_sqrt_m", wear_sigma(r.setup.scenario)},
                        {"rate_mm_per_m", r.setup.scenario.wear_rate_mm_per_m}};
+    if (r.sram.wear_rate_state) {
+      const BoundedConfig b = bounded_config(r.setup.scenario);
+      j["wear_state"]["rate_state"] = {{"prior_sigma_mm_per_m", b.wear_rate_sigma_mm_per_m},
+                                       {"walk_mm_per_m_per_sqrt_m", b.wear_rate_walk_mm_per_m_per_sqrt_m},
+                                       {"estimate_mm_per_m", number_json(r.sram.wear_rate_mm_per_m)},
+                                       {"sigma_mm_per_m", number_json(r.sram.wear_rate_sigma_mm_per_m)}};
+    }
+  }
   if (r.mismatch) j["model_mismatch"] = mismatch_json(*r.mismatch, mismatch_config(r.setup.scenario), r.setup.rho_true);
   j["gamma_a_final"] = r.sram.trace.empty() ? json(nullptr) : number_json(r.sram.trace.back().gamma_a);
   // issue 12: simulator (only in scenarios that switch a field model on, so paper.yaml's summary

@@ -51,7 +51,21 @@ BoundedConfig bounded_config(const Scenario& s) {
   c.window = static_cast<size_t>(s.window_observations);
   c.fold_chunk = static_cast<size_t>(s.fold_observations);
   c.wear_sigma_mm_per_sqrt_m = wear_sigma(s);  // issue 12: estimator
+  if (wear_rate_state(s)) {
+    c.wear_rate_mm_per_m = s.wear_rate_mm_per_m;
+    c.wear_rate_sigma_mm_per_m = wear_rate_sigma(s);
+    c.wear_rate_walk_mm_per_m_per_sqrt_m = s.wear_rate_walk_mm_per_m_per_sqrt_m >= 0.0
+                                               ? s.wear_rate_walk_mm_per_m_per_sqrt_m
+                                               : wear_rate_sigma(s) / std::sqrt(100.0);
+  }
   return c;
+}
+
+bool wear_rate_state(const Scenario& s) { return s.wear_rate_state && s.wear_rate_mm_per_m > 0.0; }
+
+double wear_rate_sigma(const Scenario& s) {
+  if (!wear_rate_state(s)) return 0.0;
+  return s.wear_rate_sigma_mm_per_m > 0.0 ? s.wear_rate_sigma_mm_per_m : s.wear_rate_mm_per_m;
 }
 
 // issue 12: estimator
@@ -64,6 +78,7 @@ GateConfig gate_config(const Scenario& s) {
 
 double wear_sigma(const Scenario& s) {
   if (s.wear_process_sigma_mm_per_sqrt_m >= 0.0) return s.wear_process_sigma_mm_per_sqrt_m;
+  if (wear_rate_state(s)) return 0.0;  // the rate state follows the ramp; dr needs no walk of its own
   const double contacts_per_m = 1000.0 * s.sram_rate_hz / s.feed_mm_per_s;
   const double var_n = 0.5 * (s.S_sigma_mm[0] * s.S_sigma_mm[0] + s.S_sigma_mm[1] * s.S_sigma_mm[1]);
   return wear_sigma_from_rate(s.wear_rate_mm_per_m, contacts_per_m / var_n);
@@ -167,7 +182,7 @@ JobSpec job_spec(const SimulationSetup& setup, bool sram) {
   c.estimate_period_s = steps * (1.0 / s.controller_rate_hz);
   c.rho_seed = setup.rho_seed;
   c.P_seed = setup.P_seed;
-  c.follow_radius_change = wear_sigma(s) > 0.0;  // issue 12: the estimator models wear
+  c.follow_radius_change = bounded_config(s).models_wear();  // issue 12: the estimator models wear
   c.contact_threshold_N = s.contact_threshold_N;
   // issue 12: process control (modulation.*; the spring acts in SRAM runs only)
   c.feed.enabled = s.feed_modulation;
@@ -400,6 +415,8 @@ RunResult run_contouring(const SimulationSetup& setup, const RunOptions& options
   result.machined_mm = cell.world().machined_mm();
   if (const BurrProfile* b = cell.world().burrs()) burr_metrics(*b, &result);
   result.gate = core.gate_stats();
+  if (options.sram)
+    result.wear_rate_state = core.registration().wear_rate(&result.wear_rate_mm_per_m, &result.wear_rate_sigma_mm_per_m);
   return result;
 }
 

@@ -56,8 +56,13 @@ AdmittanceGainConfig admittance_gain_config(const Scenario& s);
 GateConfig gate_config(const Scenario& s);
 /// sigma of the dr random walk, mm/sqrt(m): sram.wear_process_sigma_mm_per_sqrt_m, or (< 0)
 /// derived from sram.wear_rate_mm_per_m with the information of S_i at the contact spacing
-/// feed / sram.rate_hz (wear_sigma_from_rate); 0 without wear.
+/// feed / sram.rate_hz (wear_sigma_from_rate); 0 without wear, and 0 (unless set) with the rate
+/// state, which follows the ramp without a walk of dr.
 double wear_sigma(const Scenario& s);
+/// The wear rate is a state (wear_rate_state.hpp): sram.wear_rate_state and a rate > 0.
+bool wear_rate_state(const Scenario& s);
+/// The rate prior's 1-sigma, mm/m: sram.wear_rate_sigma_mm_per_m, or (< 0) the rate itself; 0 off.
+double wear_rate_sigma(const Scenario& s);
 
 /// The runtime's job for a setup: the path, the nominal outline, the control cycle's and the
 /// estimator's configuration (sram = false: plain admittance, the estimator only accumulates).
@@ -133,6 +138,9 @@ struct RunResult {
   // The same with the honest covariance, and the full-state NEES (honest P, truth with the worn dr).
   double dr_tracking_nees_honest_sum = 0, tracking_nees_sum = 0;
   size_t dr_tracking_count = 0;
+  // issue 12: the wear rate state's final estimate (radius loss per m machined) and honest sigma.
+  bool wear_rate_state = false;
+  double wear_rate_mm_per_m = 0, wear_rate_sigma_mm_per_m = 0;
   // issue 12: per observation, the innovation gate's NIS (-1: not tested) and verdict
   // (GateVerdict; rejected ones are in observation_log but not in the estimator).
   std::vector<double> observation_nis;

@@ -12,7 +12,7 @@ EstimatorCore::EstimatorCore(std::shared_ptr<const CadModel> nominal_outline, co
       accumulator_(config.accumulator),
       estimator_(std::move(nominal_outline), config.registration, config.bounded),
       gate_(config.gate) {
-  wear_ = config_.bounded.wear_sigma_mm_per_sqrt_m > 0.0;
+  wear_ = config_.bounded.models_wear();
   if (config_.samples_per_update < 1)
     throw InputError("estimator: samples_per_update must be >= 1, got " + std::to_string(config_.samples_per_update));
   snapshot_.rho = config_.registration.rho0;

@@ -131,17 +131,25 @@ struct WearRun {
   double max_abs_error_after_lap = 0;
   int points = 0, within_001 = 0;
   std::vector<double> nees_samples;
+  std::vector<double> nees4_samples;  // full state (dx, dy, theta, dr), same points
+  double sum_sq = 0;
   double final_error = 0;
 };
 
+WearRun run_wear(unsigned seed, const BoundedConfig& bc, size_t n, double wear_total);
+
 WearRun run_wear(unsigned seed, double sigma_wear, size_t n, double wear_total) {
+  BoundedConfig bc;
+  bc.wear_sigma_mm_per_sqrt_m = sigma_wear;
+  return run_wear(seed, bc, n, wear_total);
+}
+
+WearRun run_wear(unsigned seed, const BoundedConfig& bc, size_t n, double wear_total) {
   const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
   FieldJob fj{clean_job(seed), wear_total, -1, 0.0};
   std::vector<double> dr_true;
   const auto obs = field_observations(model->contour(), fj, n, &dr_true);
   const double lap = perimeter(model->contour()) / fj.base.spacing_mm;
-  BoundedConfig bc;
-  bc.wear_sigma_mm_per_sqrt_m = sigma_wear;
   BoundedRegistration est(model, exact_config(fj.base), bc);
   WearRun out;
   const size_t every = 5;
@@ -155,7 +163,14 @@ WearRun run_wear(unsigned seed, double sigma_wear, size_t n, double wear_total) 
     out.max_abs_error_after_lap = std::max(out.max_abs_error_after_lap, std::abs(e));
     ++out.points;
     out.within_001 += std::abs(e) <= 0.01;
-    if ((i + 1) % 3000 == 0) out.nees_samples.push_back(e * e / est.honest_covariance()(kDr, kDr));
+    out.sum_sq += e * e;
+    if ((i + 1) % 3000 == 0) {
+      const Mat4 P = est.honest_covariance();
+      out.nees_samples.push_back(e * e / P(kDr, kDr));
+      Vec4 err = est.rho() - fj.base.rho_true;
+      err[kDr] = e;
+      out.nees4_samples.push_back(err.dot(P.ldlt().solve(err)));
+    }
   }
   out.final_error = est.rho()[kDr] - dr_true.back();
   return out;
@@ -166,7 +181,7 @@ TEST(BoundedWear, RandomWalkTracksALinearWearWithConsistentNees) {
   const size_t n = 15000;
   const double sigma = wear_sigma_from_rate(0.1 / 12.0, 1250.0 / 0.01);
   EXPECT_NEAR(sigma, 0.0164, 0.0005);
-  double nees_sum = 0;
+  double nees_sum = 0, nees4_sum = 0;
   int nees_n = 0;
   double worst = 0;
   int points = 0, within = 0;
@@ -175,12 +190,14 @@ TEST(BoundedWear, RandomWalkTracksALinearWearWithConsistentNees) {
     worst = std::max(worst, r.max_abs_error_after_lap);
     points += r.points;
     within += r.within_001;
-    for (double v : r.nees_samples) {
-      nees_sum += v;
+    for (size_t k = 0; k < r.nees_samples.size(); ++k) {
+      nees_sum += r.nees_samples[k];
+      nees4_sum += r.nees4_samples[k];
       ++nees_n;
     }
   }
   const double mean_nees = nees_sum / nees_n;
+  std::printf("random walk: mean full-state NEES %.2f\n", nees4_sum / nees_n);
   std::printf("wear: sigma_wear %.4f mm/sqrt(m), after the first lap: |dr error| <= 0.01 mm at %.2f%% of %d updates, "
               "worst %.4f mm; mean NEES(dr) %.2f over %d\n",
               sigma, 100.0 * within / points, points, worst, mean_nees, nees_n);
@@ -195,6 +212,84 @@ TEST(BoundedWear, RandomWalkTracksALinearWearWithConsistentNees) {
   const WearRun frozen = run_wear(1, 0.0, n, 0.1);
   std::printf("wear without the random walk: final dr error %.4f mm\n", frozen.final_error);
   EXPECT_GT(std::abs(frozen.final_error), 0.03);
+}
+
+// The wear rate as a state (wear_rate_state.hpp): the same job as above. The prior on the rate is
+// the expected wear with a 1-sigma of 100%; the rate may wander by rate_walk per sqrt(m).
+TEST(BoundedWear, RateStateTracksALinearWearWithoutLagAndConsistentNees) {
+  const size_t n = 15000;
+  const double rate = 0.1 / 12.0;  // mm/m: 0.1 mm over 12 m
+  BoundedConfig bc;
+  bc.wear_rate_mm_per_m = rate;
+  bc.wear_rate_sigma_mm_per_m = rate;
+  bc.wear_rate_walk_mm_per_m_per_sqrt_m = rate / std::sqrt(100.0);  // the app's default
+  double nees_sum = 0, nees4_sum = 0, sq = 0;
+  int nees_n = 0;
+  double worst = 0;
+  int points = 0, within = 0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const WearRun r = run_wear(seed, bc, n, 0.1);
+    std::printf("  seed %u: max %.4f rms %.4f final %.4f\n", seed, r.max_abs_error_after_lap, std::sqrt(r.sum_sq / r.points), r.final_error);
+    worst = std::max(worst, r.max_abs_error_after_lap);
+    points += r.points;
+    within += r.within_001;
+    sq += r.sum_sq;
+    for (size_t k = 0; k < r.nees_samples.size(); ++k) {
+      nees_sum += r.nees_samples[k];
+      nees4_sum += r.nees4_samples[k];
+      ++nees_n;
+    }
+  }
+  const double mean_nees = nees_sum / nees_n, mean_nees4 = nees4_sum / nees_n;
+  std::printf("wear rate state: after the first lap |dr error| <= 0.01 mm at %.2f%% of %d updates, worst %.4f mm, "
+              "rms %.4f mm; mean NEES(dr) %.2f, full state %.2f over %d\n",
+              100.0 * within / points, points, worst, std::sqrt(sq / points), mean_nees, mean_nees4, nees_n);
+  // The random walk on the same contacts: worst 0.0162 mm, 97.6% within 0.01 mm (test above).
+  EXPECT_LE(worst, 0.01);
+  EXPECT_EQ(within, points);
+  EXPECT_EQ(nees_n, 25);
+  EXPECT_GT(mean_nees, 0.49);  // chi-square(25)/25 95% interval: 0.52 .. 1.61
+  EXPECT_LT(mean_nees, 1.65);
+  EXPECT_GT(mean_nees4, 2.9);  // chi-square(100)/25: 2.97 .. 5.19 (the samples of a run are
+  EXPECT_LT(mean_nees4, 5.6);  // correlated: a guide; the random walk above gives 4.79)
+  // With the rate state off (and no walk) nothing follows the wear.
+  BoundedConfig off = bc;
+  off.wear_rate_sigma_mm_per_m = 0.0;
+  const WearRun frozen = run_wear(5, off, n, 0.1);
+  std::printf("rate state off: worst %.4f mm, final %.4f mm\n", frozen.max_abs_error_after_lap, frozen.final_error);
+  EXPECT_GT(frozen.max_abs_error_after_lap, 0.03);
+}
+
+// The rate state's prediction is the exact discretisation of the constant-rate model: after 1 m
+// from the prior, dr's mean moved by -rate, its variance grew by rate_sigma^2 + q_v / 3, v's by q_v;
+// two half steps give the same as one step.
+TEST(BoundedWear, RatePredictionIsTheConstantVelocityModel) {
+  WearRateConfig c;
+  c.rate_mm_per_m = 0.008;
+  c.rate_sigma_mm_per_m = 0.004;
+  c.rate_walk_mm_per_m_per_sqrt_m = 0.002;
+  c.dr_walk_mm_per_sqrt_m = 0.001;
+  const Mat4 P0 = Vec4(1, 1, 1e-4, 0.01).asDiagonal();
+  WearRatePrior one(Vec4(0, 0, 0, -2), P0, c), two(Vec4(0, 0, 0, -2), P0, c);
+  one.predict(1000.0);
+  two.predict(400.0);
+  two.predict(600.0);
+  Vec4 m;
+  Mat4 P;
+  one.marginal(&m, &P);
+  EXPECT_NEAR(m[kDr], -2.008, 1e-12);
+  EXPECT_NEAR(one.mean()[kRate], -0.008, 1e-12);
+  const Mat5 S1 = one.information().inverse(), S2 = two.information().inverse();
+  EXPECT_NEAR(S1(kDr, kDr), 0.01 + 0.004 * 0.004 + 0.002 * 0.002 / 3 + 0.001 * 0.001, 1e-12);
+  EXPECT_NEAR(S1(kRate, kRate), 0.004 * 0.004 + 0.002 * 0.002, 1e-12);
+  EXPECT_NEAR(S1(kDr, kRate), -0.0 + 0.004 * 0.004 + 0.002 * 0.002 / 2, 1e-12);
+  EXPECT_LT((S1 - S2).cwiseAbs().maxCoeff(), 1e-12);
+  // Given dr 0.004 mm above the prior's mean, the rate is pulled up by cov(v, dr) / var(dr).
+  Vec4 y = m;
+  y[kDr] += 0.004;
+  EXPECT_NEAR(one.rate_given(y), -0.008 + S1(kDr, kRate) / S1(kDr, kDr) * 0.004, 1e-10);
+  c.rate_sigma_mm_per_m = 0.0;
+  EXPECT_THROW(WearRatePrior(Vec4::Zero(), P0, c), InputError);
 }
 
 // The stiffness consider term with the wear state: the random walk forgets what old contacts said
