@@ -23,8 +23,29 @@ TEST(FieldEstimation, KeysRoundTripAndBadValuesAreRefused) {
                                                 "sram.wear_rate_mm_per_m=0.0083", "sram.mismatch_false_alarm=0.05"});
   EXPECT_EQ(s.gate_probability, 0.999);
   EXPECT_EQ(gate_config(s).max_consecutive, 10);
+  // The rate state (default with a wear rate): prior N(-0.0083, 0.0083^2) mm/m, walk 0.0083 /
+  // sqrt(100 m), no walk of dr.
+  EXPECT_TRUE(wear_rate_state(s));
+  EXPECT_EQ(wear_sigma(s), 0.0);
+  const BoundedConfig b = bounded_config(s);
+  EXPECT_TRUE(b.models_wear());
+  EXPECT_EQ(b.wear_rate_mm_per_m, 0.0083);
+  EXPECT_EQ(b.wear_rate_sigma_mm_per_m, 0.0083);
+  EXPECT_NEAR(b.wear_rate_walk_mm_per_m_per_sqrt_m, 0.00083, 1e-15);
+  const Scenario rw = load_scenario(kPaperYaml, {"sram.wear_rate_mm_per_m=0.0083", "sram.wear_rate_state=false"});
+  EXPECT_FALSE(wear_rate_state(rw));
+  EXPECT_EQ(bounded_config(rw).wear_rate_sigma_mm_per_m, 0.0);
   // Derived random walk: q = 8 (w^4 / i)^(1/3), i = 1250 contacts/m / 0.01 mm^2.
-  EXPECT_NEAR(wear_sigma(s), std::sqrt(8.0 * std::cbrt(std::pow(0.0083, 4) / 1.25e5)), 1e-12);
+  EXPECT_NEAR(wear_sigma(rw), std::sqrt(8.0 * std::cbrt(std::pow(0.0083, 4) / 1.25e5)), 1e-12);
+  const Scenario set = load_scenario(kPaperYaml, {"sram.wear_rate_mm_per_m=0.0083", "sram.wear_rate_sigma_mm_per_m=0.004",
+                                                  "sram.wear_rate_walk_mm_per_m_per_sqrt_m=0"});
+  EXPECT_EQ(bounded_config(set).wear_rate_sigma_mm_per_m, 0.004);
+  EXPECT_EQ(bounded_config(set).wear_rate_walk_mm_per_m_per_sqrt_m, 0.0);
+  const Scenario set_back = parse_scenario(scenario_yaml(set), kPaperYaml);
+  EXPECT_EQ(set_back.wear_rate_sigma_mm_per_m, 0.004);
+  EXPECT_EQ(set_back.wear_rate_walk_mm_per_m_per_sqrt_m, 0.0);
+  EXPECT_FALSE(parse_scenario(scenario_yaml(rw), kPaperYaml).wear_rate_state);
+  EXPECT_FALSE(bounded_config(load_scenario(kPaperYaml)).models_wear());
   EXPECT_EQ(wear_sigma(load_scenario(kPaperYaml)), 0.0);
   EXPECT_EQ(wear_sigma(load_scenario(kPaperYaml, {"sram.wear_process_sigma_mm_per_sqrt_m=0.02"})), 0.02);
   const Scenario back = parse_scenario(scenario_yaml(s), kPaperYaml);
@@ -36,6 +57,43 @@ TEST(FieldEstimation, KeysRoundTripAndBadValuesAreRefused) {
   EXPECT_THROW(load_scenario(kPaperYaml, {"sram.gate_max_consecutive=0"}), InputError);
   EXPECT_THROW(load_scenario(kPaperYaml, {"sram.wear_rate_mm_per_m=nan"}), InputError);
   EXPECT_THROW(load_scenario(kPaperYaml, {"sram.mismatch_detector=sometimes"}), InputError);
+  EXPECT_THROW(load_scenario(kPaperYaml, {"sram.wear_rate_state=maybe"}), InputError);
+  EXPECT_THROW(load_scenario(kPaperYaml, {"sram.wear_rate_sigma_mm_per_m=-2"}), InputError);
+  EXPECT_THROW(load_scenario(kPaperYaml, {"sram.wear_rate_walk_mm_per_m_per_sqrt_m=inf"}), InputError);
+  try {
+    load_scenario(kPaperYaml, {"sram.wear_rate_sigma_mm_per_m=nan"});
+    ADD_FAILURE() << "nan accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("wear_rate_sigma_mm_per_m"), std::string::npos) << e.what();
+  }
+}
+
+// The wear rate state end to end: field_wear.yaml cut to 4 laps. summary.json reports the rate
+// (the truth is tool.wear_mm_per_m per m of edge machined) and dr follows the worn tool; with
+// sram.wear_rate_state=false the random walk runs instead and no rate is reported.
+TEST(FieldEstimation, WearRateStateIsReportedAndFollowsTheWornTool) {
+  const std::string dir = std::string(SRAM_SOURCE_DIR) + "/data/scenarios/";
+  const Scenario s = load_scenario(dir + "field_wear.yaml", {"path.laps=4"});
+  const SimulationReport r = simulate(s, load_part(s.part_dxf, s.part_index), false);
+  const nlohmann::json j = summary_json(r);
+  ASSERT_TRUE(j.contains("wear_state"));
+  ASSERT_TRUE(j["wear_state"].contains("rate_state"));
+  const auto& rs = j["wear_state"]["rate_state"];
+  const double rate = rs["estimate_mm_per_m"].get<double>(), sigma = rs["sigma_mm_per_m"].get<double>();
+  const double true_rate = r.sram.tool_wear_mm / (r.sram.machined_mm / 1000.0);
+  std::printf("4 laps: wear rate %.4f +- %.4f mm/m (true %.4f); after lap 1 max |dr error| %.4f mm, NEES(dr) %.2f\n", rate,
+              sigma, true_rate, j["wear_tracking"]["dr_error_max_mm"].get<double>(),
+              j["wear_tracking"]["dr_nees_mean_honest"].get<double>());
+  EXPECT_GT(sigma, 0.0);
+  EXPECT_LT(sigma, 0.0083);  // the data narrowed the prior
+  EXPECT_LT(std::abs(rate - true_rate), 3.0 * sigma + 0.001);  // (the estimator's machined length is the tool centre's)
+  EXPECT_EQ(rs["prior_sigma_mm_per_m"].get<double>(), 0.0083);
+  EXPECT_LE(j["wear_tracking"]["dr_error_max_mm"].get<double>(), 0.012);
+  const Scenario off = load_scenario(dir + "field_wear.yaml", {"path.laps=1", "sram.wear_rate_state=false"});
+  const nlohmann::json jo = summary_json(simulate(off, load_part(off.part_dxf, off.part_index), false));
+  ASSERT_TRUE(jo.contains("wear_state"));
+  EXPECT_FALSE(jo["wear_state"].contains("rate_state"));
+  EXPECT_GT(jo["wear_state"]["sigma_mm_per_sqrt_m"].get<double>(), 0.0);
 }
 
 // The paper's run with the gate on: it still converges, the gate rejects almost nothing on a

@@ -133,7 +133,7 @@ struct WearRun {
   std::vector<double> nees_samples;
   std::vector<double> nees4_samples;  // full state (dx, dy, theta, dr), same points
   double sum_sq = 0;
-  double final_error = 0;
+  double final_error = 0, final_sigma = 0;
 };
 
 WearRun run_wear(unsigned seed, const BoundedConfig& bc, size_t n, double wear_total);
@@ -173,6 +173,7 @@ WearRun run_wear(unsigned seed, const BoundedConfig& bc, size_t n, double wear_t
     }
   }
   out.final_error = est.rho()[kDr] - dr_true.back();
+  out.final_sigma = std::sqrt(est.honest_covariance()(kDr, kDr));
   return out;
 }
 
@@ -229,7 +230,8 @@ TEST(BoundedWear, RateStateTracksALinearWearWithoutLagAndConsistentNees) {
   int points = 0, within = 0;
   for (unsigned seed = 1; seed <= 5; ++seed) {
     const WearRun r = run_wear(seed, bc, n, 0.1);
-    std::printf("  seed %u: max %.4f rms %.4f final %.4f\n", seed, r.max_abs_error_after_lap, std::sqrt(r.sum_sq / r.points), r.final_error);
+    std::printf("  seed %u: max %.4f rms %.4f final %.4f (sigma %.4f)\n", seed, r.max_abs_error_after_lap,
+                std::sqrt(r.sum_sq / r.points), r.final_error, r.final_sigma);
     worst = std::max(worst, r.max_abs_error_after_lap);
     points += r.points;
     within += r.within_001;
