@@ -130,7 +130,8 @@ set(test_libs_vision sram_vision)
 set(test_libs_app sram_app)
 set(test_libs_devices sram_contact sram_control sram_vision PkgConfig::ARAVIS Threads::Threads)
 # The tests that start threads, per suite (a gtest filter): the ThreadSanitizer build
-# (SRAM_SANITIZE=thread) builds only these suites and labels these tests `threads`
+# (SRAM_SANITIZE=thread) builds only these suites, and of each only the files that define such
+# tests, and labels these tests `threads`
 # (tests/sanitize.sh runs ctest -L threads). A new threaded suite adds its line here.
 # app: Monte Carlo workers, the job runner (control loop, estimator, recorder threads), the simulated
 # peers and the devices probe (EGM/RDT/HTTP peers on 127.0.0.1).
@@ -145,6 +146,20 @@ foreach(suite registration contact control calib vision app devices)
   file(GLOB_RECURSE test_srcs CONFIGURE_DEPENDS tests/${suite}/*.cpp)
   if(SRAM_SANITIZE STREQUAL "thread" AND NOT DEFINED threads_filter_${suite})
     set(test_srcs "")
+  elseif(SRAM_SANITIZE STREQUAL "thread" AND NOT threads_filter_${suite} STREQUAL "*")
+    # Only the files that define a test the filter selects: the TSan build then compiles 5 of the
+    # 28 test files of app and control (test files are the heaviest to compile, 20-30 s of CPU
+    # each under TSan), not all of them.
+    string(REPLACE ":" "|" names "${threads_filter_${suite}}")
+    string(REPLACE "*" "[A-Za-z0-9_]*" names "${names}")
+    set(threaded_srcs "")
+    foreach(f ${test_srcs})
+      file(STRINGS ${f} hits REGEX "^TEST(_F|_P)?\\((${names}),")
+      if(hits)
+        list(APPEND threaded_srcs ${f})
+      endif()
+    endforeach()
+    set(test_srcs ${threaded_srcs})
   endif()
   if(test_srcs)
     add_executable(test_${suite} ${test_srcs})
