@@ -49,6 +49,12 @@
 // (B := A_new A_old^-1 B keeps dm/dc = -A^-1 B), else it outgrows the forgotten dr information.
 // sigma_wear = 0: no prediction is ever made and results are bit-identical to the estimator
 // without wear.
+// With the wear RATE as a state (wear_rate_sigma_mm_per_m > 0, wear_rate_state.hpp) the folded
+// prior is kept over [rho, v] at the window's reference (the mean machined length of the window's
+// observations) instead: each chunk is folded at its age before the reference, the window solves
+// rho at the reference with the prior's marginal, and rho() / the covariances are carried from
+// there to the machined length of the last update by the estimated rate. No lag behind a steady
+// ramp; wear_sigma_mm_per_sqrt_m is then dr's own walk on top (0 by default in the app).
 //
 // Cost: an update touches at most window + fold_chunk observations; a fold additionally rebuilds
 // the window (one full closest-point search per kept observation). Memory: window + fold_chunk
