@@ -61,6 +61,8 @@ Registration::Registration(std::shared_ptr<const CadModel> model, RegistrationCo
   S_inv_ = config_.S.inverse();
   S_inv_ = 0.5 * (S_inv_ + S_inv_.transpose());
   rho_ = config_.rho0;
+  fast_ = config_.contact_model == ContactModel::Exact && config_.robust.kind == RobustKind::None &&
+          is_isotropic(S_inv_);
 }
 
 void Registration::set_prior(const Vec4& rho0, const Mat4& P0) {
@@ -100,13 +102,65 @@ double feature_margin(const Primitive& p, const ClosestPoint& cp, const Vec2& q)
   return (q - p.centre).norm() * std::sin(alpha);
 }
 
-// Squared radius of the ball around q in which the closest point stays on cp's feature of the
-// anchor p (see Registration::Match), other1 a lower bound of the distance from q to every other
-// piece; -1 when there is none. Moved by r from q, the anchor is at <= d + r and every other
-// piece at >= other1 - r. A margin of 1e-9 (relative and in mm) covers the rounding.
-double safe_radius2(const Primitive& p, const ClosestPoint& cp, const Vec2& q, double other1) {
-  const double r = std::min(0.5 * (other1 - cp.distance), feature_margin(p, cp, q)) * (1.0 - 1e-9) - 1e-9;
+// Squared radius of the ball around q in which the closest point stays on the anchor's feature
+// (see Registration::Match): d the anchor's distance from q, margin its feature_margin, other1 a
+// lower bound of the distance from q to every other piece; -1 when there is none. Moved by r
+// from q, the anchor is at <= d + r and every other piece at >= other1 - r. A margin of 1e-9
+// (relative and in mm) covers the rounding.
+double safe_radius2(double d, double margin, double other1) {
+  const double r = std::min(0.5 * (other1 - d), margin) * (1.0 - 1e-9) - 1e-9;
   return r > 0.0 ? r * r : -1.0;
+}
+
+double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// What match_search needs of closest_point(p, q): distance, feature and feature_margin.
+struct NearFeature {
+  double distance = 0.0;
+  double margin = 0.0;
+  Feature feature;
+};
+
+// The same without atan2 on arcs (the common case outside the no-search ball): q's direction d
+// from the centre is inside the sweep by the signs of its cross products with the end directions
+// (inside the convex wedge for |sweep| <= pi, else outside the opposite one), and the margin
+// rq sin(min(angle to the nearer end, pi/2)) is the smaller over both ends e of |e x d| / r where
+// e.d > 0, else rq. Equal to closest_point + feature_margin to rounding (at an end exactly, either
+// answer is the closest point). Degenerate arcs (no or a full sweep, q on the centre) take
+// closest_point.
+NearFeature near_feature(const Primitive& p, const Vec2& q) {
+  if (p.kind == Primitive::Kind::Arc && p.sweep_rad != 0.0 && std::abs(p.sweep_rad) < 2.0 * M_PI &&
+      p.radius > 0.0) {
+    const Vec2 d = q - p.centre;
+    const double rq = d.norm();
+    if (rq > 0.0) {
+      const Vec2 ea = p.a - p.centre, eb = p.b - p.centre;
+      const double sg = p.sweep_rad > 0.0 ? 1.0 : -1.0;
+      const double c1 = sg * cross(ea, d), c2 = sg * cross(d, eb);
+      const bool inside = std::abs(p.sweep_rad) <= M_PI ? (c1 >= 0.0 && c2 >= 0.0) : (c1 >= 0.0 || c2 >= 0.0);
+      NearFeature n;
+      if (inside) {
+        n.distance = (q - (p.centre + (p.radius / rq) * d)).norm();  // as closest_point
+        n.feature.kind = Feature::Kind::Circle;
+        n.feature.p = p.centre;
+        n.feature.radius = p.radius;
+        const double ha = ea.dot(d) > 0.0 ? std::abs(c1) / p.radius : rq;
+        const double hb = eb.dot(d) > 0.0 ? std::abs(c2) / p.radius : rq;
+        n.margin = std::min(ha, hb);
+      } else {
+        const double da = (q - p.a).squaredNorm(), db = (q - p.b).squaredNorm();
+        n.feature.p = da <= db ? p.a : p.b;  // a vertex (Point), margin 0
+        n.distance = (q - n.feature.p).norm();
+      }
+      return n;
+    }
+  }
+  const ClosestPoint cp = closest_point(p, q);
+  NearFeature n;
+  n.distance = cp.distance;
+  n.margin = feature_margin(p, cp, q);
+  n.feature = cp.feature;
+  return n;
 }
 
 }  // namespace
@@ -135,16 +189,10 @@ void Registration::full_match(const Vec2& q, Match* mt) const {
   for (int j : {prev, next})
     if (j != a) other1 = std::min(other1, closest_point(loop[j], q).distance);
   mt->other1 = other1;
-  mt->safe2 = safe_radius2(loop[a], cp, q, other1);
+  mt->safe2 = safe_radius2(cp.distance, feature_margin(loop[a], cp, q), other1);
 }
 
-// The query point in the nominal frame (residual.hpp's query_point, inline for the exact model).
-Vec2 Registration::query(const Observation& obs, const StateFrame& x) const {
-  if (config_.contact_model == ContactModel::Exact) return x.R.transpose() * (obs.p_t - x.rho.head<2>());
-  return query_point(obs, x, config_.tool, config_.contact_model);
-}
-
-Feature Registration::match_one(const Vec2& q, Match* hint) const {
+Feature Registration::match_search(const Vec2& q, Match* hint) const {
   const Loop& loop = model_->contour();
   Match& mt = *hint;
   if (mt.anchor >= 0) {
@@ -152,39 +200,39 @@ Feature Registration::match_one(const Vec2& q, Match* hint) const {
     if (moved2 < mt.safe2) return mt.anchor_feature;  // the anchor's feature, without a search (see Match)
     // Distances are 1-Lipschitz in q: a piece at >= D from q_full is at >= D - moved from q.
     const double moved = std::sqrt(moved2);
-    const ClosestPoint cp = closest_point(loop[mt.anchor], q);
+    const NearFeature cp = near_feature(loop[mt.anchor], q);
     if (cp.distance <= mt.other1 - moved) {  // the anchor alone is provably the closest
       // Re-centred at q: the bounds taken at q_full, less the move, hold at q.
       mt.q_full = q;
       mt.other1 -= moved;
       mt.other3 -= moved;
       mt.anchor_feature = cp.feature;
-      mt.safe2 = safe_radius2(loop[mt.anchor], cp, q, mt.other1);
+      mt.safe2 = safe_radius2(cp.distance, cp.margin, mt.other1);
       return cp.feature;
     }
     if (mt.other3 - moved > 0.0) {
       // The anchor and its neighbours, ties to the lowest index (as the brute force).
       const int m = static_cast<int>(loop.size()), a = mt.anchor;
       const int prev = (a + m - 1) % m, next = (a + 1) % m;
-      ClosestPoint best = cp;
-      best.primitive = a;
+      NearFeature best = cp;
+      int best_j = a;
       double other1 = mt.other3 - moved;
       for (int j : {prev, next}) {
         if (j == a) continue;
-        ClosestPoint cj = closest_point(loop[j], q);
+        const NearFeature cj = near_feature(loop[j], q);
         other1 = std::min(other1, cj.distance);
-        if (cj.distance < best.distance || (cj.distance == best.distance && j < best.primitive)) {
+        if (cj.distance < best.distance || (cj.distance == best.distance && j < best_j)) {
           best = cj;
-          best.primitive = j;
+          best_j = j;
         }
       }
       if (best.distance <= mt.other3 - moved) {  // one of the anchor and its neighbours
-        if (best.primitive == a) {  // re-centred at q, other1 now from the neighbours at q
+        if (best_j == a) {  // re-centred at q, other1 now from the neighbours at q
           mt.q_full = q;
           mt.other3 -= moved;
           mt.other1 = other1;
           mt.anchor_feature = cp.feature;
-          mt.safe2 = safe_radius2(loop[a], cp, q, other1);
+          mt.safe2 = safe_radius2(cp.distance, cp.margin, other1);
         } else {
           full_match(q, &mt);  // the contact moved on to a neighbour: anchor there
         }
@@ -208,9 +256,20 @@ void Registration::match_and_sum(const StateFrame& x) {
   hints_.resize(n);
   features_.resize(n);
   reset_cache(false);
-  for (size_t i = 0; i < n; ++i) {
-    features_[i] = match_one(query(observations_[i], x), &hints_[i]);
-    add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
+  if (fast_) {
+    queries_.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const Vec2 q = query(observations_[i], x);
+      queries_[i] = q;
+      features_[i] = match_one(q, &hints_[i]);
+    }
+    add_exact_terms_iso(observations_.data(), queries_.data(), features_.data(), n, x, config_.tool, S_inv_,
+                        &cache_.nominal, &cache_.sums);
+  } else {
+    for (size_t i = 0; i < n; ++i) {
+      features_[i] = match_one(query(observations_[i], x), &hints_[i]);
+      add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
+    }
   }
   finish_cache(n);
 }
@@ -221,6 +280,15 @@ double Registration::match_and_cost(const StateFrame& x, std::vector<Feature>* f
   features->resize(n);
   const Vec4 dp = x.rho - config_.rho0;
   double L = 0.5 * dp.dot(P0_inv_ * dp);
+  if (fast_) {
+    queries_.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const Vec2 q = query(observations_[i], x);
+      queries_[i] = q;
+      (*features)[i] = match_one(q, &hints_[i]);
+    }
+    return L + exact_costs_iso(observations_.data(), queries_.data(), features->data(), n, x, config_.tool, S_inv_);
+  }
   const bool robust = config_.robust.kind != RobustKind::None;
   for (size_t i = 0; i < n; ++i) {
     const Observation& o = observations_[i];
@@ -271,16 +339,19 @@ void Registration::reset_cache(bool exact) const {
   add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
   cache_.terms = NormalEquations();
   cache_.sums = TermSums();
+  cache_.nominal = TermSums();
   // (evaluate_cost's zero prior: adding it changes no bit of zero sums)
 }
 
 void Registration::finish_cache(size_t n) const {
-  // Both results are remade from the running sums.
+  // Both results are remade from the running sums (the nominal-frame part turned to the table).
+  TermSums sums = cache_.sums;
+  if (fast_) add_table_frame(cache_.nominal, StateFrame(rho_).R, &sums);
   cache_.with_prior = NormalEquations();
   add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
-  cache_.sums.add_to(&cache_.with_prior);
+  sums.add_to(&cache_.with_prior);
   cache_.terms = NormalEquations();
-  cache_.sums.add_to(&cache_.terms);
+  sums.add_to(&cache_.terms);
   cache_.n = n;
 }
 
@@ -293,8 +364,15 @@ const Registration::EquationCache& Registration::cached_equations(bool exact_hes
   const bool robust = config_.robust.kind != RobustKind::None;
   if (!robust) {
     // The running sums continue where they stopped.
-    for (size_t i = cache_.n; i < n; ++i)
-      add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
+    if (fast_) {
+      queries_.resize(n);
+      for (size_t i = cache_.n; i < n; ++i) queries_[i] = query(observations_[i], x);
+      add_exact_terms_iso(observations_.data() + cache_.n, queries_.data() + cache_.n, features_.data() + cache_.n,
+                          n - cache_.n, x, config_.tool, S_inv_, &cache_.nominal, &cache_.sums);
+    } else {
+      for (size_t i = cache_.n; i < n; ++i)
+        add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);
+    }
     finish_cache(n);
     return cache_;
   }

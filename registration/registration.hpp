@@ -111,9 +111,17 @@ class Registration {
     Feature anchor_feature;
   };
   void full_match(const Vec2& q, Match* mt) const;
-  Vec2 query(const Observation& obs, const StateFrame& x) const;
-  // The feature closest to query point q, using and updating the observation's hint.
-  Feature match_one(const Vec2& q, Match* hint) const;
+  Vec2 query(const Observation& obs, const StateFrame& x) const {
+    if (config_.contact_model == ContactModel::Exact) return x.R.transpose() * (obs.p_t - x.rho.head<2>());
+    return query_point(obs, x, config_.tool, config_.contact_model);
+  }
+  // The feature closest to query point q, using and updating the observation's hint: inside the
+  // hint's no-search ball inline, else match_search.
+  Feature match_one(const Vec2& q, Match* hint) const {
+    if (hint->anchor >= 0 && (q - hint->q_full).squaredNorm() < hint->safe2) return hint->anchor_feature;
+    return match_search(q, hint);
+  }
+  Feature match_search(const Vec2& q, Match* hint) const;
   // Matches observations first.. at rho into (*features)[i], using and updating the hints.
   void match(const StateFrame& x, std::vector<Feature>* features, size_t first = 0) const;
   // match(x, &features_) and a fresh cached_equations(false) in one pass (no robust loss; x at rho_).
@@ -141,6 +149,7 @@ class Registration {
     NormalEquations with_prior;   // prior + terms 0..n-1 (what update() and covariance() use)
     NormalEquations terms;        // terms 0..n-1 alone (what the bounded form's covariance uses)
     TermSums sums;                // without a robust loss: the running sums both are made from
+    TermSums nominal;             // ... the part of them summed in the nominal frame (fast_)
   };
   const EquationCache& cached_equations(bool exact_hessian) const;
   void reset_cache(bool exact) const;   // empty sums at rho_ (prior only)
@@ -150,11 +159,14 @@ class Registration {
   RegistrationConfig config_;
   Mat4 P0_inv_;
   Mat2 S_inv_;
+  // Exact model, no robust loss, S^-1 = w I: the passes use term_kernel's nominal-frame kernels.
+  bool fast_ = false;
   Vec4 rho_;
   std::vector<Observation> observations_;
   mutable std::vector<Match> hints_;  // closest-point search hints, one per observation matched
   std::vector<Feature> features_;  // valid at matched_rho_ for the first features_.size() observations
   std::vector<Feature> trial_;     // line-search scratch, swapped in when a step is accepted
+  mutable std::vector<Vec2> queries_;  // scratch: the query points of the last pass (fast_)
   Vec4 matched_rho_ = Vec4::Zero();
   mutable EquationCache cache_;  // a memo of equations(): not observable state
 };

@@ -152,6 +152,210 @@ bool exact_term(const Observation& obs, const StateFrame& x, const ToolModel& to
 
 }  // namespace
 
+namespace {
+
+// The pass's running sums held as pairs of doubles (one SSE2 / NEON register each, Eigen's
+// Array2d), so that a rank-one update a a' of a symmetric 4x4 is five packed multiply-adds
+// instead of ten scalar ones. The upper triangle's pairs: {00, 11} {22, 33} {01, 23} {02, 13}
+// {03, 12}. Loaded from and stored to TermSums, so a pass continued later sums in the same order.
+using P2 = Eigen::Array2d;
+
+struct Sym4 {
+  P2 d01, d23, o01_23, o02_13, o03_12;
+  void load(const double U[4][4]) {
+    d01 = P2(U[0][0], U[1][1]), d23 = P2(U[2][2], U[3][3]), o01_23 = P2(U[0][1], U[2][3]);
+    o02_13 = P2(U[0][2], U[1][3]), o03_12 = P2(U[0][3], U[1][2]);
+  }
+  void store(double U[4][4]) const {
+    U[0][0] = d01(0), U[1][1] = d01(1), U[2][2] = d23(0), U[3][3] = d23(1), U[0][1] = o01_23(0);
+    U[2][3] = o01_23(1), U[0][2] = o02_13(0), U[1][3] = o02_13(1), U[0][3] = o03_12(0), U[1][2] = o03_12(1);
+  }
+};
+
+// The five pair products of a a', a = (lo, hi).
+struct Outer {
+  P2 d01, d23, o01_23, o02_13, o03_12;
+  Outer(const P2& lo, const P2& hi)
+      : d01(lo * lo), d23(hi * hi), o01_23(P2(lo(0), hi(0)) * P2(lo(1), hi(1))), o02_13(lo * hi),
+        o03_12(lo * P2(hi(1), hi(0))) {}
+};
+
+inline void add(Sym4* S, double alpha, const Outer& o) {
+  S->d01 += alpha * o.d01;
+  S->d23 += alpha * o.d23;
+  S->o01_23 += alpha * o.o01_23;
+  S->o02_13 += alpha * o.o02_13;
+  S->o03_12 += alpha * o.o03_12;
+}
+
+struct PassSums {
+  double cost;
+  P2 g_lo, g_hi, b_lo, b_hi;  // gradient, by_compliance
+  Sym4 info, extra;
+  explicit PassSums(const TermSums& t)
+      : cost(t.cost), g_lo(t.gradient[0], t.gradient[1]), g_hi(t.gradient[2], t.gradient[3]),
+        b_lo(t.by_compliance[0], t.by_compliance[1]), b_hi(t.by_compliance[2], t.by_compliance[3]) {
+    info.load(t.information);
+    extra.load(t.extra);
+  }
+  void store(TermSums* t) const {
+    t->cost = cost;
+    t->gradient[0] = g_lo(0), t->gradient[1] = g_lo(1), t->gradient[2] = g_hi(0), t->gradient[3] = g_hi(1);
+    t->by_compliance[0] = b_lo(0), t->by_compliance[1] = b_lo(1);
+    t->by_compliance[2] = b_hi(0), t->by_compliance[3] = b_hi(1);
+    info.store(t->information);
+    extra.store(t->extra);
+  }
+};
+
+// exact_term<true> in the nominal frame (see term_kernel.hpp): q = R'(p_t - d), the feature as
+// the CAD model gives it. The sums are the table frame's with every xy vector rotated back by R'.
+inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS,
+                         PassSums* t) {
+  P2 g_lo, g_hi;
+  double eps, side;
+  if (f.kind == Feature::Kind::Line) {
+    const Vec2 nl(f.t.y(), -f.t.x());
+    const double delta = nl.dot(q - f.p);
+    if (!(std::abs(delta) >= kMin)) return false;
+    const double sigma = delta > 0.0 ? 1.0 : -1.0;
+    const Vec2 m = sigma * nl, v = J2(m);
+    side = sigma * nl.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
+    eps = sigma * delta - side * r_eff;
+    g_lo = P2(-m.x(), -m.y()), g_hi = P2(v.dot(q), -side);
+    // info: + eps^2 wS e_t e_t'; extra: - eps wS (v e_t' + e_t v' over the xy rows)
+    //        - eps wS (m.w + eps) e_t e_t'  (exact_term<true> with lambda = kappa = wS)
+    const double el = eps * wS;
+    t->info.d23(0) += eps * el;
+    t->extra.o02_13(0) -= el * v.x();
+    t->extra.o03_12(1) -= el * v.y();
+    t->extra.d23(0) -= el * m.dot(q) + eps * el;
+  } else {
+    const double rc = f.kind == Feature::Kind::Circle ? f.radius : 0.0;
+    const Vec2 z = q - f.p;
+    const double s = z.norm();
+    if (!(s >= kMin) || !(std::abs(s - rc) >= kMin)) return false;
+    const Vec2 u = z / s, v = J2(u);
+    const double sigma = s - rc > 0.0 ? 1.0 : -1.0;
+    const Vec2 m = sigma * u;
+    side = m.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
+    eps = sigma * (s - rc) - side * r_eff;
+    const double uQ = u.dot(f.p);
+    g_lo = P2(-m.x(), -m.y()), g_hi = P2(sigma * (u.x() * f.p.y() - u.y() * f.p.x()), -side);
+    // zeta = [-v, -u.Q, 0]. info: + eps^2 wS / s^2 zeta zeta'; extra: + eps wS (sigma / s -
+    // eps / s^2) zeta zeta' + eps wS sigma (u.Q) e_t e_t'  (exact_term<true>, beta = sigma / s)
+    const double el = eps * wS * sigma, inv_s = 1.0 / s;
+    const double ci = eps * eps * wS * inv_s * inv_s, ce = el * inv_s - ci;
+    const Outer zz(P2(-v.x(), -v.y()), P2(-uQ, 0.0));
+    add(&t->info, ci, zz);
+    add(&t->extra, ce, zz);
+    t->extra.d23(0) += el * uQ;
+  }
+  t->cost += 0.5 * eps * eps * wS;
+  const double ew = eps * wS, fw = obs.force_N * side * wS;
+  t->g_lo += ew * g_lo;
+  t->g_hi += ew * g_hi;
+  t->b_lo += fw * g_lo;
+  t->b_hi += fw * g_hi;
+  add(&t->info, wS, Outer(g_lo, g_hi));
+  return true;
+}
+
+inline double nominal_cost(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS) {
+  double dist, side;
+  if (f.kind == Feature::Kind::Line) {
+    const Vec2 nl(f.t.y(), -f.t.x());
+    const double delta = nl.dot(q - f.p);
+    if (!(std::abs(delta) >= kMin)) return -1.0;
+    const double sigma = delta > 0.0 ? 1.0 : -1.0;
+    dist = sigma * delta;
+    side = sigma * nl.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
+  } else {
+    const double rc = f.kind == Feature::Kind::Circle ? f.radius : 0.0;
+    const Vec2 z = q - f.p;
+    const double s = z.norm();
+    if (!(s >= kMin) || !(std::abs(s - rc) >= kMin)) return -1.0;
+    const double sigma = s - rc > 0.0 ? 1.0 : -1.0;
+    dist = sigma * (s - rc);
+    side = sigma * z.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;  // m.u_n with m = sigma z / s, s > 0
+  }
+  const double eps = dist - side * r_eff;
+  return 0.5 * eps * eps * wS;
+}
+
+}  // namespace
+
+bool add_exact_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS,
+                            TermSums* nominal) {
+  PassSums acc(*nominal);
+  if (!nominal_term(obs, q, r_eff, f, wS, &acc)) return false;
+  acc.store(nominal);
+  return true;
+}
+
+double exact_cost_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS) {
+  return nominal_cost(obs, q, r_eff, f, wS);
+}
+
+void add_table_frame(const TermSums& n, const Mat2& R, TermSums* t) {
+  // T = blockdiag(R, 1, 1): vectors v -> T v, symmetric M -> T M T' (from the upper triangles).
+  Mat4 T = Mat4::Identity();
+  T.topLeftCorner<2, 2>() = R;
+  Vec4 g, b;
+  Mat4 I, E;
+  for (int i = 0; i < 4; ++i) {
+    g(i) = n.gradient[i];
+    b(i) = n.by_compliance[i];
+    for (int j = i; j < 4; ++j) {
+      I(i, j) = I(j, i) = n.information[i][j];
+      E(i, j) = E(j, i) = n.extra[i][j];
+    }
+  }
+  const Vec4 tg = T * g, tb = T * b;
+  const Mat4 tI = T * I * T.transpose(), tE = T * E * T.transpose();
+  t->cost += n.cost;
+  for (int i = 0; i < 4; ++i) {
+    t->gradient[i] += tg(i);
+    t->by_compliance[i] += tb(i);
+    for (int j = i; j < 4; ++j) {
+      t->information[i][j] += tI(i, j);
+      t->extra[i][j] += tE(i, j);
+    }
+  }
+}
+
+void add_exact_terms_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
+                         const StateFrame& x, const ToolModel& tool, const Mat2& S_inv, TermSums* nominal,
+                         TermSums* table) {
+  const double wS = S_inv(0, 0), r0 = tool.radius_mm + x.rho(kDr);
+  PassSums acc(*nominal);  // local, so that the sums can stay in registers
+  for (size_t i = 0; i < n; ++i) {
+    const double r_eff = r0 - tool.deflection_mm(obs[i].force_N);
+    if (!nominal_term(obs[i], q[i], r_eff, features[i], wS, &acc)) {
+      WeightedResidual r;
+      weighted_residual(obs[i], x, tool, ContactModel::Exact, features[i], S_inv, &r);
+      table->add(r, S_inv, obs[i].force_N);
+    }
+  }
+  acc.store(nominal);
+}
+
+double exact_costs_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
+                       const StateFrame& x, const ToolModel& tool, const Mat2& S_inv) {
+  const double wS = S_inv(0, 0), r0 = tool.radius_mm + x.rho(kDr);
+  double L = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const double c = nominal_cost(obs[i], q[i], r0 - tool.deflection_mm(obs[i].force_N), features[i], wS);
+    if (c >= 0.0) {
+      L += c;
+    } else {
+      const Vec2 e = residual_error(obs[i], x, tool, ContactModel::Exact, features[i]);
+      L += 0.5 * e.dot(S_inv * e);
+    }
+  }
+  return L;
+}
+
 bool is_isotropic(const Mat2& S_inv) {
   return S_inv(0, 1) == 0.0 && S_inv(1, 0) == 0.0 && S_inv(0, 0) == S_inv(1, 1);
 }

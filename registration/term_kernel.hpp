@@ -64,6 +64,35 @@ bool is_isotropic(const Mat2& S_inv);
 double exact_cost_term(const Observation& obs, const StateFrame& x, const ToolModel& tool,
                        const Feature& feature, const Mat2& S_inv);
 
+// The pass kernels the estimator runs (exact model, S^-1 = wS I): the same closed form, evaluated
+// in the nominal part frame from the query point q = R'(p_t - d) the matching already made.
+// Every 2-vector of the kernel (m, v, the xy parts of g and zeta) is R times its nominal-frame
+// twin, and the scalars (eps, v.w = v_n.q, u.Q = u_n.p, u x Q = u_n x p, m.(R u_n) = m_n.u_n)
+// are frame-invariant, so with T = blockdiag(R, 1, 1) the table-frame sums are
+//   grad = T grad_n,  info = T info_n T',  extra = T extra_n T'
+// (to_table_frame, once per pass instead of rotating each observation). Equal to the table-frame
+// kernel up to round-off (tests/registration/test_term_kernel.cpp).
+
+/// One observation's terms in the nominal frame (q its query point, r_eff its effective tool
+/// radius); false and nothing added at a degenerate point, as add_exact_term.
+bool add_exact_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& feature,
+                            double wS, TermSums* nominal);
+/// 1/2 eps^2 wS in the nominal frame, or a negative value at a degenerate point.
+double exact_cost_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& feature,
+                               double wS);
+/// Sums built in the nominal frame turned into the table frame at rotation R (adds to *table).
+void add_table_frame(const TermSums& nominal, const Mat2& R, TermSums* table);
+
+/// The terms of observations [0, n) at x against their features, q[i] their query points, S^-1
+/// isotropic: the closed form in the nominal frame into *nominal, degenerate points through the
+/// reference (table frame) into *table. The estimator's pass.
+void add_exact_terms_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
+                         const StateFrame& x, const ToolModel& tool, const Mat2& S_inv, TermSums* nominal,
+                         TermSums* table);
+/// sum_i 1/2 e_i' S^-1 e_i over the same (the line search's cost, without the prior).
+double exact_costs_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
+                       const StateFrame& x, const ToolModel& tool, const Mat2& S_inv);
+
 /// One observation's term through the fast kernel where it applies, else the reference:
 /// what Registration sums.
 void add_term(const Observation& obs, const StateFrame& x, const ToolModel& tool, ContactModel model,

@@ -226,3 +226,99 @@ TEST(TermKernel, DegeneratePointsAreLeftToTheReference) {
 
 }  // namespace
 }  // namespace sram
+
+namespace sram {
+namespace {
+
+NormalEquations equations_of(const TermSums& t) {
+  NormalEquations ne;
+  t.add_to(&ne);
+  return ne;
+}
+
+void expect_close(const NormalEquations& got, const NormalEquations& ref, double tol) {
+  EXPECT_NEAR(got.cost, ref.cost, tol * (1 + ref.cost));
+  EXPECT_LT(rel(got.gradient, ref.gradient), tol);
+  EXPECT_LT(rel(got.information, ref.information), tol);
+  EXPECT_LT(rel(got.hessian, ref.hessian), tol);
+  EXPECT_LT(rel(got.gradient_by_compliance, ref.gradient_by_compliance), tol);
+}
+
+// The estimator's pass kernel: the closed form in the nominal frame (from the query point) with
+// S^-1 = w I, turned to the table frame once, against the table-frame closed form and the
+// reference, every feature kind, both sides of the outline, random states.
+TEST(TermKernel, NominalFrameKernelEqualsTheTableFrameKernel) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const double wS = 100.0;
+  const Mat2 S_inv = Mat2::Identity() * wS;
+  int checked = 0;
+  for (const Case& c : cases()) {
+    for (int trial = 0; trial < 200; ++trial) {
+      SCOPED_TRACE(c.name + " " + std::to_string(trial));
+      const StateFrame x(random_state(U, rng));
+      const Observation o = random_observation(c, x, U, rng);
+      const Vec2 q = query_point(o, x, tool(), ContactModel::Exact);
+      const double r_eff = tool().radius_mm + x.rho(kDr) - tool().deflection_mm(o.force_N);
+      TermSums nominal, table, fast;
+      ASSERT_TRUE(add_exact_term_nominal(o, q, r_eff, c.feature, wS, &nominal));
+      add_table_frame(nominal, x.R, &table);
+      ASSERT_TRUE(add_exact_term(o, x, tool(), c.feature, S_inv, &fast));
+      WeightedResidual wr;
+      weighted_residual(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &wr);
+      NormalEquations ref;
+      add_residual(wr, S_inv, o.force_N, &ref);
+      const NormalEquations got = equations_of(table);
+      expect_close(got, ref, 1e-10);
+      expect_close(got, equations_of(fast), 1e-12);  // the same formula, another frame
+      EXPECT_EQ(got.hessian, got.hessian.transpose());
+      EXPECT_NEAR(exact_cost_term_nominal(o, q, r_eff, c.feature, wS), ref.cost, 1e-12 * (1 + ref.cost));
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 800);
+}
+
+// The pass over many observations (degenerate ones left to the reference in the table frame),
+// continued in two parts as the estimator resumes its sums, equals the per-observation sums; the
+// line search's cost sum likewise.
+TEST(TermKernel, NominalPassEqualsThePerObservationSums) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const Mat2 S_inv = Mat2::Identity() * 100.0;
+  const StateFrame x(Vec4(0.4, -0.3, 0.02, -0.2));
+  std::vector<Observation> obs;
+  std::vector<Feature> features;
+  std::vector<Vec2> q;
+  TermSums ref;
+  double ref_cost = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    const Case& c = cases()[size_t(i) % 4];
+    Observation o = random_observation(c, x, U, rng);
+    if (i == 101 || i == 202) o.p_t = x.R * c.feature.p + x.rho.head<2>();  // degenerate: on the feature point
+    obs.push_back(o);
+    features.push_back(c.feature);
+    q.push_back(query_point(o, x, tool(), ContactModel::Exact));
+    add_term(o, x, tool(), ContactModel::Exact, c.feature, S_inv, &ref);
+    ref_cost += cost_term(o, x, tool(), ContactModel::Exact, c.feature, S_inv);
+  }
+  TermSums nominal, table, whole_nominal, whole_table;
+  add_exact_terms_iso(obs.data(), q.data(), features.data(), 120, x, tool(), S_inv, &nominal, &table);
+  add_exact_terms_iso(obs.data() + 120, q.data() + 120, features.data() + 120, 180, x, tool(), S_inv, &nominal, &table);
+  add_exact_terms_iso(obs.data(), q.data(), features.data(), 300, x, tool(), S_inv, &whole_nominal, &whole_table);
+  EXPECT_NE(table.cost, 0.0);  // the degenerate points went to the reference
+  add_table_frame(nominal, x.R, &table);
+  add_table_frame(whole_nominal, x.R, &whole_table);
+  const NormalEquations got = equations_of(table);
+  expect_close(got, equations_of(ref), 1e-10);
+  // Resumed in two parts, the sums are those of one pass to the bit.
+  const NormalEquations whole = equations_of(whole_table);
+  EXPECT_EQ(got.hessian, whole.hessian);
+  EXPECT_EQ(got.gradient, whole.gradient);
+  EXPECT_EQ(got.cost, whole.cost);
+  EXPECT_NEAR(exact_costs_iso(obs.data(), q.data(), features.data(), 300, x, tool(), S_inv), ref_cost,
+              1e-12 * ref_cost);
+}
+
+}  // namespace
+}  // namespace sram
