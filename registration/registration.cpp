@@ -244,6 +244,25 @@ Feature Registration::match_search(const Vec2& q, Match* hint) const {
   return mt.anchor_feature;
 }
 
+void Registration::match_queries(const StateFrame& x, size_t first, size_t n, Vec2* q, Feature* features) const {
+  // q = R'(p_t - d) with R's entries hoisted; the same sums as query().
+  const double r00 = x.R(0, 0), r10 = x.R(1, 0), r01 = x.R(0, 1), r11 = x.R(1, 1);
+  const double dx = x.rho(kDx), dy = x.rho(kDy);
+  const Observation* obs = observations_.data();
+  Match* hints = hints_.data();
+  for (size_t i = first; i < n; ++i) {
+    const double wx = obs[i].p_t.x() - dx, wy = obs[i].p_t.y() - dy;
+    const Vec2 qi(r00 * wx + r10 * wy, r01 * wx + r11 * wy);
+    q[i] = qi;
+    Match& h = hints[i];
+    const double ex = qi.x() - h.q_full.x(), ey = qi.y() - h.q_full.y();
+    if (h.anchor >= 0 && ex * ex + ey * ey < h.safe2)
+      features[i] = h.anchor_feature;  // inside the no-search ball (see Match)
+    else
+      features[i] = match_search(qi, &h);
+  }
+}
+
 void Registration::match(const StateFrame& x, std::vector<Feature>* features, size_t first) const {
   const size_t n = observations_.size();
   hints_.resize(n);
@@ -258,11 +277,7 @@ void Registration::match_and_sum(const StateFrame& x) {
   reset_cache(false);
   if (fast_) {
     queries_.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      const Vec2 q = query(observations_[i], x);
-      queries_[i] = q;
-      features_[i] = match_one(q, &hints_[i]);
-    }
+    match_queries(x, 0, n, queries_.data(), features_.data());
     add_exact_terms_iso(observations_.data(), queries_.data(), features_.data(), n, x, config_.tool, S_inv_,
                         &cache_.nominal, &cache_.sums);
   } else {
@@ -282,11 +297,7 @@ double Registration::match_and_cost(const StateFrame& x, std::vector<Feature>* f
   double L = 0.5 * dp.dot(P0_inv_ * dp);
   if (fast_) {
     queries_.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      const Vec2 q = query(observations_[i], x);
-      queries_[i] = q;
-      (*features)[i] = match_one(q, &hints_[i]);
-    }
+    match_queries(x, 0, n, queries_.data(), features->data());
     return L + exact_costs_iso(observations_.data(), queries_.data(), features->data(), n, x, config_.tool, S_inv_);
   }
   const bool robust = config_.robust.kind != RobustKind::None;

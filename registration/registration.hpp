@@ -122,6 +122,9 @@ class Registration {
     return match_search(q, hint);
   }
   Feature match_search(const Vec2& q, Match* hint) const;
+  // fast_ passes: the query points of observations [first, n) at x into q, their features into
+  // features (match_one, unrolled for the exact model).
+  void match_queries(const StateFrame& x, size_t first, size_t n, Vec2* q, Feature* features) const;
   // Matches observations first.. at rho into (*features)[i], using and updating the hints.
   void match(const StateFrame& x, std::vector<Feature>* features, size_t first = 0) const;
   // match(x, &features_) and a fresh cached_equations(false) in one pass (no robust loss; x at rho_).

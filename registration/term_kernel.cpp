@@ -235,7 +235,8 @@ inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, co
     const Vec2 z = q - f.p;
     const double s = z.norm();
     if (!(s >= kMin) || !(std::abs(s - rc) >= kMin)) return false;
-    const Vec2 u = z / s, v = J2(u);
+    const double inv_s = 1.0 / s;
+    const Vec2 u = inv_s * z, v = J2(u);
     const double sigma = s - rc > 0.0 ? 1.0 : -1.0;
     const Vec2 m = sigma * u;
     side = m.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
@@ -244,7 +245,7 @@ inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, co
     g_lo = P2(-m.x(), -m.y()), g_hi = P2(sigma * (u.x() * f.p.y() - u.y() * f.p.x()), -side);
     // zeta = [-v, -u.Q, 0]. info: + eps^2 wS / s^2 zeta zeta'; extra: + eps wS (sigma / s -
     // eps / s^2) zeta zeta' + eps wS sigma (u.Q) e_t e_t'  (exact_term<true>, beta = sigma / s)
-    const double el = eps * wS * sigma, inv_s = 1.0 / s;
+    const double el = eps * wS * sigma;
     const double ci = eps * eps * wS * inv_s * inv_s, ce = el * inv_s - ci;
     const Outer zz(P2(-v.x(), -v.y()), P2(-uQ, 0.0));
     add(&t->info, ci, zz);
@@ -328,16 +329,20 @@ void add_exact_terms_iso(const Observation* obs, const Vec2* q, const Feature* f
                          const StateFrame& x, const ToolModel& tool, const Mat2& S_inv, TermSums* nominal,
                          TermSums* table) {
   const double wS = S_inv(0, 0), r0 = tool.radius_mm + x.rho(kDr);
-  PassSums acc(*nominal);  // local, so that the sums can stay in registers
-  for (size_t i = 0; i < n; ++i) {
-    const double r_eff = r0 - tool.deflection_mm(obs[i].force_N);
-    if (!nominal_term(obs[i], q[i], r_eff, features[i], wS, &acc)) {
-      WeightedResidual r;
-      weighted_residual(obs[i], x, tool, ContactModel::Exact, features[i], S_inv, &r);
-      table->add(r, S_inv, obs[i].force_N);
-    }
+  size_t i = 0;
+  while (i < n) {
+    // Runs of regular points with the sums local (no call in the loop, so they can stay in
+    // registers); a degenerate point ends the run and goes to the reference.
+    PassSums acc(*nominal);
+    for (; i < n; ++i)
+      if (!nominal_term(obs[i], q[i], r0 - tool.deflection_mm(obs[i].force_N), features[i], wS, &acc)) break;
+    acc.store(nominal);
+    if (i == n) break;
+    WeightedResidual r;
+    weighted_residual(obs[i], x, tool, ContactModel::Exact, features[i], S_inv, &r);
+    table->add(r, S_inv, obs[i].force_N);
+    ++i;
   }
-  acc.store(nominal);
 }
 
 double exact_costs_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,

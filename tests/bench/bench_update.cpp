@@ -78,7 +78,9 @@ BENCHMARK(BM_UpdateMoving)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(b
 // arg 0 the reference kernel the estimator used before (residual.cpp's weighted_residual summed
 // by cost.cpp's add_residual), arg 1 the closed form of term_kernel.hpp it uses now (with the
 // isotropic S^-1 shortcut: the benchmark's S is 0.01 I), arg 2 the closed form in its general
-// S^-1 form (what arg 1 was before the shortcut).
+// S^-1 form (what arg 1 was before the shortcut), arg 3 the estimator's pass kernel now
+// (add_exact_terms_iso: the closed form in the nominal frame from the query points, packed sums,
+// turned to the table frame once; the query points are made outside the timed loop).
 void BM_ObservationTerms(benchmark::State& state) {
   Registration reg = make(size_t(state.range(0)));
   reg.solve();
@@ -89,10 +91,17 @@ void BM_ObservationTerms(benchmark::State& state) {
   const StateFrame x(reg.rho() + Vec4(0.01, 0.01, 0.0001, 0.01));
   const int kind = int(state.range(1));
   const bool fast = kind >= 1;
-  state.SetLabel(kind == 2 ? "term_kernel_general" : fast ? "term_kernel" : "reference");
+  state.SetLabel(kind == 3 ? "nominal_pass" : kind == 2 ? "term_kernel_general" : fast ? "term_kernel" : "reference");
+  std::vector<Vec2> q;
+  for (const Observation& o : obs) q.push_back(query_point(o, x, c.tool, c.contact_model));
   for (auto _ : state) {
     NormalEquations ne;
-    if (fast) {
+    if (kind == 3) {
+      TermSums nominal, table;
+      add_exact_terms_iso(obs.data(), q.data(), f.data(), obs.size(), x, c.tool, S_inv, &nominal, &table);
+      add_table_frame(nominal, x.R, &table);
+      table.add_to(&ne);
+    } else if (fast) {
       TermSums sums;
       if (kind == 2) {
         for (size_t i = 0; i < obs.size(); ++i)
@@ -114,7 +123,7 @@ void BM_ObservationTerms(benchmark::State& state) {
   state.counters["per_obs"] = benchmark::Counter(double(obs.size()), benchmark::Counter::kIsIterationInvariantRate |
                                                                      benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Args({1000, 2})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Args({1000, 2})->Args({1000, 3})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace sram
