@@ -76,7 +76,7 @@ std::vector<Fitted> fit_candidates(const PartIndex& index, const std::vector<Eig
 }
 
 // "" when the fit passes the quality test, else the reason.
-std::string quality_failure(const FitResult& f, const LocateOptions& o, double gsd) {
+std::string quality_failure(const FitResult& f, const LocateOptions& o, double gsd, double radius_mm) {
   if (f.sigma_mm > o.max_sigma_px * gsd)
     return "the outline fit is far worse than the edge noise (robust residual sigma " + fmt(f.sigma_mm) + " mm = " +
            fmt(f.sigma_mm / gsd) + " px > " + fmt(o.max_sigma_px) + " px)";
@@ -90,6 +90,12 @@ std::string quality_failure(const FitResult& f, const LocateOptions& o, double g
   if (std::abs(f.offset_mm) > o.max_sigma_px * gsd)
     return "the outline fits only when offset outward by " + fmt(f.offset_mm) + " mm (more than " + fmt(o.max_sigma_px) +
            " px): not this part's outline";
+  // Likewise the scale: a camera height (or thickness) error scales the outline by a fraction of a
+  // pixel over the part; more is another shape, or a camera or thickness far from the truth.
+  if (std::abs(f.scale) * radius_mm > o.max_sigma_px * gsd)
+    return "the outline fits only when scaled by " + fmt(1 + f.scale) + " (" + fmt(f.scale * radius_mm) +
+           " mm at its rim, more than " + fmt(o.max_sigma_px) +
+           " px): not this part's outline, or the camera's height or the part's thickness is wrong";
   return "";
 }
 
@@ -229,6 +235,19 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
       const auto a = intersect_plane(rays, rp, tp, t), b = intersect_plane(rays, rm, tm, t);
       for (size_t i = 0; i < rays.size(); ++i) edges.d_extrinsics[i].col(k) = (a[i] - b[i]) / (2 * h);
     }
+    // The scale a change dxi gives the points about their mean, a' dxi (least squares), and its
+    // variance a' C a: the prior of the fit's scale.
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& q : edges.top) mean += q;
+    mean /= static_cast<double>(edges.top.size());
+    Eigen::Matrix<double, 1, 6> a = Eigen::Matrix<double, 1, 6>::Zero();
+    double ss = 0;
+    for (size_t i = 0; i < edges.top.size(); ++i) {
+      a += (edges.top[i] - mean).transpose() * edges.d_extrinsics[i];
+      ss += (edges.top[i] - mean).squaredNorm();
+    }
+    a /= std::max(ss, 1e-12);
+    edges.scale_sigma = std::sqrt(std::max(0.0, (a * cam.extrinsics_cov * a.transpose())(0, 0)));
   }
 
   // Both faces: the drawing as it is, and turned over (mirrored about the part frame's x axis).
@@ -261,10 +280,11 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   dg.correlation_inflation = best.fit.correlation_inflation;
   dg.opening_px = opening;
   dg.offset_mm = best.fit.offset_mm;
+  dg.scale = best.fit.scale;
   dg.clutter_touching = touching || opening > 0;
   res.pose = Eigen::Vector3d(best.fit.pose.x(), best.fit.pose.y(), best.fit.pose.z() * kDeg);
   res.score = best.score;
-  std::string failure = quality_failure(best.fit, o, gsd);
+  std::string failure = quality_failure(best.fit, o, gsd, index.radius_mm);
   if (!failure.empty() && touching) failure += " (the part touches other objects in view)";
   if (o.try_mirrored) {
     const Part flipped_part = mirrored(part);
@@ -276,7 +296,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
     const FitResult& m = mf[0].fit;
     dg.mirrored_sigma_mm = m.sigma_mm;
     dg.mirrored_coverage = m.coverage;
-    const bool m_ok = quality_failure(m, o, gsd).empty();
+    const bool m_ok = quality_failure(m, o, gsd, mindex.radius_mm).empty();
     const bool m_better = m.coverage > best.fit.coverage + o.flip_coverage_margin ||
                           m.sigma_mm < o.flip_sigma_ratio * best.fit.sigma_mm;
     // The turned-over drawing at its fit lying where the drawn one lies: a mirror-symmetric part.
@@ -297,7 +317,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   }
   for (const Fitted* d : distinct) {
     if (best.score - d->score > o.ambiguity_margin) continue;
-    if (!quality_failure(d->fit, o, gsd).empty()) continue;
+    if (!quality_failure(d->fit, o, gsd, index.radius_mm).empty()) continue;
     res.candidates.push_back({Eigen::Vector3d(d->fit.pose.x(), d->fit.pose.y(), d->fit.pose.z() * kDeg), d->score,
                               d->fit.rms_mm, d->fit.coverage});
   }
@@ -309,6 +329,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {
     const Eigen::Matrix<double, 3, 6> G = to_deg * best.fit.d_pose_d_extrinsics;
     P_cal += G * cam.extrinsics_cov * G.transpose();
+    dg.d_pose_d_extrinsics = G;
   }
   if (o.inflate_by_calibration && cam.rms_px > 0) {
     // The calibration's residual as an error common to every edge point (fully correlated, so

@@ -68,12 +68,18 @@ struct LocateDiagnostics {
   double coverage = 0;          // fraction of the outline matched by inliers
   double correlation_inflation = 1;  // sandwich / white-noise variance: the residuals' structure
   double offset_mm = 0;         // uniform outward offset of the seen edges (fit unknown)
+  double scale = 0;             // the outline's fitted scale - 1 (fit unknown: camera height, thickness)
   bool clutter_touching = false; // other objects touch the part (split off, or left to the robust fit)
   double opening_px = 0;        // radius of the erosion that split touching clutter off the part (0: none)
   bool mirror_symmetric = false;     // the mirrored outline at its fit covers the drawn one's (same job either way)
   double mirrored_sigma_mm = 0, mirrored_coverage = 0;  // the other face's fit
   Eigen::Matrix3d P_image = Eigen::Matrix3d::Zero();        // P's part from the image fit
   Eigen::Matrix3d P_calibration = Eigen::Matrix3d::Zero();  // from the camera file (extrinsics, rms)
+  /// d pose (x_mm, y_mm, theta_deg) / d (rvec rad, tvec mm) of the camera the image is
+  /// back-projected with (zero without use_extrinsics_covariance or a camera covariance): a
+  /// camera that really lies at its calibration plus dxi gives the pose -G dxi off (the points
+  /// move by -D dxi); P_calibration's G C G' part.
+  Eigen::Matrix<double, 3, 6> d_pose_d_extrinsics = Eigen::Matrix<double, 3, 6>::Zero();
 };
 
 struct LocateResult {

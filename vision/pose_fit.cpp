@@ -115,6 +115,9 @@ PartIndex::PartIndex(const Part& part) {
     perimeter_mm += acc;
   }
   grid = PartGrid(all);
+  const auto [lo, hi] = bounding_box(part.outer);
+  centre = (lo + hi) / 2;
+  radius_mm = 0.5 * (hi - lo).norm();
 }
 
 namespace {
@@ -151,6 +154,7 @@ EdgeSet every_nth(const EdgeSet& e, int every) {
   EdgeSet sub;
   sub.eye_xy = e.eye_xy;
   sub.silhouette = e.silhouette;
+  sub.scale_sigma = e.scale_sigma;
   const size_t n = e.top.size();
   for (size_t i = 0; i < n; i += static_cast<size_t>(std::max(every, 1))) {
     sub.top.push_back(e.top[i]);
@@ -174,43 +178,58 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   // and the foot in the image) blurs into the edge and moves the seen edge outward by a share
   // `band` of the band's width p (the parallax along the normal); `band` is fitted with the pose.
   const bool banded = !e.silhouette && e.foot.size() == n;
-  using Vec5 = Eigen::Matrix<double, 5, 1>;
-  using Mat5 = Eigen::Matrix<double, 5, 5>;
-  std::vector<Eigen::Matrix<double, 1, 5>> J(n);
+  // Unknowns: x, y, theta, offset, band, scale.
+  constexpr int kU = 6;
+  using VecU = Eigen::Matrix<double, kU, 1>;
+  using MatU = Eigen::Matrix<double, kU, kU>;
+  std::vector<Eigen::Matrix<double, 1, kU>> J(n);
   std::vector<Eigen::Vector2d> nrm(n);
   std::vector<double> r(n), w(n, 1.0);
   std::vector<Match> match(n);
   std::vector<char> in(n, 1);
-  double sigma = 0, offset = 0, band = 0;
+  double sigma = 0, offset = 0, band = 0, scale = 0;
+  const Eigen::Vector2d c0 = part.centre;
+  // The scale's prior N(0, scale_sigma^2) as a pseudo-observation weighed against the points'
+  // robust sigma (without it: fixed at 0).
+  const bool scaled_fit = o.fit_scale && e.scale_sigma > 0;
+  auto scale_prior = [&]() {
+    return scaled_fit ? std::pow(sigma / e.scale_sigma, 2) : 1e12 * (1 + part.radius_mm * part.radius_mm);
+  };
   bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
   std::vector<double> a(n);  // |r| for the median (reused: no allocation per iteration)
   auto linearise = [&](const Eigen::Vector3d& pose) {
     // As a matrix: a Rotation2D times a vector takes a sine and a cosine every time.
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(pose.z()).toRotationMatrix();
     const Eigen::Vector2d t = pose.head<2>();
+    const double s1 = 1 + scale;
+    // The outline scaled about c0: part point c lies at c0 + s1 (c - c0); a table point q is
+    // matched to the closest point of its unscaled image c0 + (R' (q - t) - c0) / s1.
+    auto to_part = [&](const Eigen::Vector2d& q) -> Eigen::Vector2d { return c0 + (R.transpose() * (q - t) - c0) / s1; };
+    auto scaled = [&](const Eigen::Vector2d& c) -> Eigen::Vector2d { return c0 + s1 * (c - c0); };
     for (size_t i = 0; i < n; ++i) {
       // A wall faces the camera where the camera centre lies on the away side of the outline.
       auto facing = [&](const Match& m) {
-        return (R * m.away).dot(e.eye_xy - (R * m.cp.point + t)) > 0;
+        return (R * m.away).dot(e.eye_xy - (R * scaled(m.cp.point) + t)) > 0;
       };
       const Eigen::Vector2d* q = &e.top[i];
-      match[i] = closest_on(part, R.transpose() * (e.top[i] - t), o.part_grid);  // matched in the part frame
+      match[i] = closest_on(part, to_part(e.top[i]), o.part_grid);  // matched in the part frame
       if (two && facing(match[i])) {
         // A silhouette where the wall faces the camera: the foot bounds it. Its own closest point
         // (the parallax has a component along the edge, which matters on small arcs); at a
         // corner where the foot's match no longer faces the camera, the top's stays.
-        const Match mf = closest_on(part, R.transpose() * (e.foot[i] - t), o.part_grid);
+        const Match mf = closest_on(part, to_part(e.foot[i]), o.part_grid);
         if (facing(mf)) match[i] = mf, q = &e.foot[i];
       }
       const ClosestPoint& cp = match[i].cp;
-      const Eigen::Vector2d nt = R * cp.normal, c = R * cp.point;  // table frame
+      const Eigen::Vector2d nt = R * cp.normal, c = R * scaled(cp.point);  // table frame
       const double side = cp.normal.dot(match[i].away);
       const double p = banded && facing(match[i]) ? std::max(0.0, (R * match[i].away).dot(e.top[i] - e.foot[i])) : 0.0;
       // r = n . (q - R c - t) - (offset + band p) (n . away): point-to-tangent distance, the seen
       // point fixed.
       r[i] = nt.dot(*q - c - t) - (offset + band * p) * side;
       nrm[i] = nt;
-      J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side, -side * p;
+      J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side, -side * p,
+          -nt.dot(R * (cp.point - c0));
     }
     for (size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
     std::nth_element(a.begin(), a.begin() + n / 2, a.end());
@@ -222,19 +241,22 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   auto iterate = [&](int max_it) {
     for (int it = 0; it < max_it; ++it, ++res.iterations) {
       linearise(res.pose);
-      Mat5 H = Mat5::Zero();
-      Vec5 g = Vec5::Zero();
+      MatU H = MatU::Zero();
+      VecU g = VecU::Zero();
       H(4, 4) = 1e-9;  // no band (thin part, silhouette, no facing wall): band stays 0
+      H(5, 5) = scale_prior();
+      g(5) = H(5, 5) * scale;
       for (size_t i = 0; i < n; ++i) {
         if (w[i] == 0) continue;
         H += w[i] * J[i].transpose() * J[i];
         g += w[i] * J[i].transpose() * r[i];
       }
-      const Vec5 d = -H.ldlt().solve(g);
+      const VecU d = -H.ldlt().solve(g);
       if (!d.allFinite()) return false;
       res.pose += d.head<3>();
       offset += d(3);
       band += d(4);
+      scale += d(5);
       res.pose.z() = wrap_pi(res.pose.z());
       if (d.head<2>().norm() < 1e-6 && std::abs(d.z()) < 1e-8) return true;
     }
@@ -270,8 +292,9 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     res.converged = iterate(15);
   }
   linearise(res.pose);
-  Mat5 H = Mat5::Zero();
+  MatU H = MatU::Zero();
   H(4, 4) = 1e-9;
+  H(5, 5) = scale_prior();
   double sw = 0, swr2 = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!in[i]) continue;
@@ -280,10 +303,10 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     swr2 += w[i] * r[i] * r[i];
   }
   // Blocks of consecutive points along each loop (points arrive ordered along their loop).
-  Mat5 meat = Mat5::Zero();
+  MatU meat = MatU::Zero();
   int blocks = 0;
   for (size_t i = 0; i < n;) {
-    Vec5 gb = Vec5::Zero();
+    VecU gb = VecU::Zero();
     size_t j = i;
     for (; j < n && j < i + static_cast<size_t>(o.block) && e.loop_of[j] == e.loop_of[i]; ++j)
       if (in[j]) gb += w[j] * J[j].transpose() * r[j];
@@ -291,9 +314,9 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     ++blocks;
     i = j;
   }
-  const Mat5 Hi = H.inverse();
-  const Mat5 P_sandwich = Hi * meat * Hi * (blocks > 5 ? static_cast<double>(blocks) / (blocks - 5) : 1.0);
-  const Mat5 P_white = Hi * (swr2 / std::max(sw - 5, 1.0));
+  const MatU Hi = H.inverse();
+  const MatU P_sandwich = Hi * meat * Hi * (blocks > kU ? static_cast<double>(blocks) / (blocks - kU) : 1.0);
+  const MatU P_white = Hi * (swr2 / std::max(sw - kU, 1.0));
   // How much the residuals' structure (correlation along the edge, local biases) inflates the
   // covariance over the white-noise one: the mean variance ratio of pose parameters.
   const Eigen::Matrix3d Pw3 = P_white.topLeftCorner<3, 3>();
@@ -302,13 +325,14 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
   if (!e.d_extrinsics.empty()) {
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
-    Eigen::Matrix<double, 5, 6> b = Eigen::Matrix<double, 5, 6>::Zero();
+    Eigen::Matrix<double, kU, 6> b = Eigen::Matrix<double, kU, 6>::Zero();
     for (size_t i = 0; i < n; ++i)
       if (in[i]) b += w[i] * J[i].transpose() * (nrm[i].transpose() * e.d_extrinsics[i]);
     res.d_pose_d_extrinsics = (-Hi * b).topRows<3>();
   }
   res.offset_mm = offset;
   res.band = band;
+  res.scale = scale;
   res.sigma_mm = sigma;
   res.rms_mm = std::sqrt(swr2 / std::max(sw, 1.0));
   res.inlier_fraction = sw / n;

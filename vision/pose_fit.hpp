@@ -36,6 +36,8 @@ struct PartIndex {
   std::vector<std::vector<double>> start_mm;  // per loop, per primitive
   std::vector<double> length_mm;              // per loop
   double perimeter_mm = 0;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // the outer loop's bounding-box centre: the scale's fixed point
+  double radius_mm = 0;                              // half the bounding box's diagonal
   PartGrid grid;                              // closest point over all loops at once
 };
 
@@ -57,6 +59,9 @@ struct FitOptions {
   bool coarse_first = true;
   int coarse_min_points = 800;
   int coarse_every = 4;
+  /// Fit a uniform scale of the outline about PartIndex::centre, with EdgeSet::scale_sigma as its
+  /// prior (false, or scale_sigma 0: the scale stays 1).
+  bool fit_scale = true;
   /// Closest points from PartIndex::grid (false: every loop queried, the reference it is
   /// checked and benchmarked against; same answers).
   bool part_grid = true;
@@ -78,6 +83,10 @@ struct EdgeSet {
   bool silhouette = false;                           // the part seen dark on a bright table
   /// d top[i] / d (rvec, tvec) of the camera extrinsics (empty: no calibration covariance).
   std::vector<Eigen::Matrix<double, 2, 6>> d_extrinsics;
+  /// 1-sigma of the scale the calibration's uncertainty gives the back-projected points (an error
+  /// of the camera's height scales them about the camera's foot, which the pose alone cannot
+  /// follow): the prior of the fit's scale unknown; 0: no scale fitted.
+  double scale_sigma = 0;
 };
 
 /// Every `every`-th edge point (top, foot, loop_of; not d_extrinsics): the coarse fit's points.
@@ -91,6 +100,7 @@ struct FitResult {
   double rms_mm = 0;                               // RMS of the inliers' residuals
   double offset_mm = 0;                            // uniform outward offset of the seen edges
   double band = 0;                                 // share of a lit facing wall's band in the seen edge
+  double scale = 0;                                // the outline's fitted scale - 1 (about PartIndex::centre)
   double inlier_fraction = 0;                      // of the edge points
   double coverage = 0;                             // fraction of the outline with inliers on it
   double correlation_inflation = 1;                // sandwich / white-noise variance (mean over x, y, theta)
@@ -102,8 +112,8 @@ struct FitResult {
 
 /// Fits the part (all loops: outer and holes) to the edge points from `start`: Gauss-Newton with
 /// Huber weights, then hard rejection beyond reject_k sigmas and refit on the inliers. Unknowns:
-/// the pose, a uniform outward offset of the seen edges and (bright top face, t > 0) the share of
-/// the facing walls' band in their seen edge. Covariance: the sandwich
+/// the pose, a uniform outward offset of the seen edges, (bright top face, t > 0) the share of
+/// the facing walls' band in their seen edge, and (fit_scale) a uniform scale of the outline. Covariance: the sandwich
 /// P = H^-1 (sum_b g_b g_b^T) H^-1 over blocks of `block` consecutive points along each loop,
 /// which grows with the residuals' correlation along the edge and with local biases (burrs,
 /// rough cut, shared pixels) where white noise s^2 H^-1 would not; never below s^2 H^-1.

@@ -148,6 +148,45 @@ TEST(Locate, SymmetricPartIsOnePlacementNotAnAmbiguity) {
   EXPECT_TRUE(found) << r.pose.transpose();
 }
 
+// A camera whose height is off by a share k scales every back-projected point by 1 + k about the
+// camera's foot N: q = N + (1 + k) (R c + t - N). The fit's scale unknown (about the part's centre
+// c0) follows it exactly, the pose then being t + k (R c0 + t - N); without it the outline cannot
+// follow (residuals of the order of k times the part's size).
+TEST(PoseFit, ScaleUnknownFollowsACameraHeightError) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const double k = 4e-4, th = 20 * M_PI / 180;
+  const Eigen::Vector2d t(10, -5), N(-60, 40);
+  const Eigen::Rotation2Dd R(th);
+  EdgeSet e;
+  std::vector<const Loop*> loops{&part.outer};
+  for (const Loop& h : part.holes) loops.push_back(&h);
+  for (size_t l = 0; l < loops.size(); ++l)
+    for (const Eigen::Vector2d& c : densify(*loops[l], 0.3)) {
+      e.top.push_back(N + (1 + k) * (R * c + t - N));
+      e.loop_of.push_back(static_cast<int>(l));
+    }
+  e.scale_sigma = 2e-4;
+  FitOptions o;
+  const Eigen::Vector3d start(t.x() + 0.05, t.y() - 0.03, th + 0.001);
+  const FitResult f = fit_pose(index, e, start, o);
+  const Eigen::Vector2d expected = t + k * (R * index.centre + t - N);
+  EXPECT_NEAR(f.scale, k, 1e-6);
+  EXPECT_NEAR(f.pose.x(), expected.x(), 1e-4);
+  EXPECT_NEAR(f.pose.y(), expected.y(), 1e-4);
+  EXPECT_NEAR(f.pose.z(), th, 1e-6);
+  EXPECT_LT(f.rms_mm, 2e-4);
+  // Scale fixed (no prior: scale_sigma 0, or fit_scale off): the scale stays 0 and the residual
+  // shows the height error.
+  EdgeSet fixed = e;
+  fixed.scale_sigma = 0;
+  const FitResult g = fit_pose(index, fixed, start, o);
+  EXPECT_NEAR(g.scale, 0.0, 1e-9);
+  EXPECT_GT(g.rms_mm, 20 * f.rms_mm);
+  o.fit_scale = false;
+  EXPECT_NEAR(fit_pose(index, e, start, o).scale, 0.0, 1e-9);
+}
+
 TEST(Locate, HolesBreakTheOutlineSymmetry) {
   // The same symmetric outline with one hole moved: the holes decide, no ambiguity.
   Part part = symmetric_plate();
