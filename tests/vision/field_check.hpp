@@ -23,7 +23,12 @@ namespace sram::testparts {
 struct FieldStats {
   int n = 0, located = 0, refused = 0, flipped_expected = 0, flipped_detected = 0, wrong = 0;
   int ambiguous = 0;  // ambiguous results that offer the true pose among their candidates
+  int wrong_unlocated = 0;   // of `wrong`: upside-down parts located as a pose, ambiguous results without the truth
+  int turned_symmetric = 0;  // of `located`: upside-down mirror-symmetric parts (the same job), scored as the rest
   double max_xy = 0, max_th = 0, nees_sum = 0, max_resid_ratio = 0, sum_resid_ratio = 0;
+  // The image's own share of the error: the error less the calibration draw's (-G xi, to first
+  // order), against P_image; reported, not asserted.
+  double max_xy_image = 0, nees_image_sum = 0;
   std::map<std::string, int> causes;
 };
 
@@ -69,12 +74,13 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   // The camera as it really is: the calibrated one moved by a draw from the calibration's own
   // extrinsics covariance, so that P's calibration share is tested against a real error.
   CameraModel real = cam;
+  Eigen::Matrix<double, 6, 1> xi = Eigen::Matrix<double, 6, 1>::Zero();
   if (cam.has_extrinsics_cov()) {
     const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(cam.extrinsics_cov);
     std::normal_distribution<double> n01(0, 1);
     Eigen::Matrix<double, 6, 1> z;
     for (int k = 0; k < 6; ++k) z(k) = n01(rng);
-    const Eigen::Matrix<double, 6, 1> xi = llt.matrixL() * z;
+    xi = llt.matrixL() * z;
     for (int k = 0; k < 3; ++k) real.rvec[k] += xi(k), real.tvec_mm[k] += xi(k + 3);
   }
   // SRAM_FIELD_ONLY=SEED: only that scene is rendered and located (the draws above still run,
@@ -92,38 +98,46 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     const LocateResult r = locate_part(img, part, cam, lo_opt);
     if (std::getenv("SRAM_TIMING"))
       std::printf("locate %.1f ms\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
-    const Eigen::Vector3d e = pose_error(r.pose, truth, sym);
     if (so.upside_down && (asymmetric || !r.diagnostics.mirror_symmetric)) {
-      ++st.wrong;
+      ++st.wrong, ++st.wrong_unlocated;
       ADD_FAILURE() << "upside-down part located as a pose, seed " << seed << " (part mirror-symmetric "
                     << sym.mirror_symmetric << ", locate says " << r.diagnostics.mirror_symmetric << ")";
       return;
     }
-    if (so.upside_down) return;  // a mirror-symmetric part: the same job either way
+    // A mirror-symmetric part turned over is the same job either way: its pose is scored against
+    // the drawn part's pose that covers the turned-over one.
+    const Eigen::Vector3d truth_drawn = so.upside_down ? drawn_pose_of_turned_over(sym, truth) : truth;
+    const Eigen::Vector3d e = pose_error(r.pose, truth_drawn, sym);
+    st.turned_symmetric += so.upside_down;
     if (r.ambiguous) {
       bool offered = false;
       for (const LocateCandidate& c : r.candidates) {
-        const Eigen::Vector3d ec = pose_error(c.pose, truth, sym);
+        const Eigen::Vector3d ec = pose_error(c.pose, truth_drawn, sym);
         offered = offered || (ec.head<2>().norm() <= 0.1 && std::abs(ec.z()) <= 0.05);
       }
       if (offered) {
         ++st.ambiguous;
       } else {
-        ++st.wrong;
+        ++st.wrong, ++st.wrong_unlocated;
         ADD_FAILURE() << "ambiguous result without the true pose among its " << r.candidates.size()
                       << " candidates, seed " << seed;
       }
       return;
     }
     ++st.located;
+    const Eigen::Vector3d e_image = e + r.diagnostics.d_pose_d_extrinsics * xi;
+    const double nees_image = e_image.dot(r.diagnostics.P_image.ldlt().solve(e_image));
+    st.max_xy_image = std::max(st.max_xy_image, e_image.head<2>().norm());
+    st.nees_image_sum += nees_image;
     st.max_xy = std::max(st.max_xy, e.head<2>().norm());
     st.max_th = std::max(st.max_th, std::abs(e.z()));
     st.nees_sum += e.dot(r.P.ldlt().solve(e));
     if (std::getenv("SRAM_FIELD_VERBOSE"))
-      std::printf("seed %u area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f\n", seed,
-                  r.diagnostics.area_ratio, so.light == SceneOptions::Light::Back ? "back" : "front", so.thickness_mm,
+      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f\n", seed,
+                  so.upside_down ? " (turned over)" : "", r.diagnostics.area_ratio, so.light == SceneOptions::Light::Back ? "back" : "front", so.thickness_mm,
                   e.dot(r.P.ldlt().solve(e)), r.diagnostics.rms_mm / tr.edge_sigma_mm, r.diagnostics.clutter_touching,
-                  r.diagnostics.opening_px, std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2)), e.x(), e.y(), e.z());
+                  r.diagnostics.opening_px, std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2)), e.x(), e.y(), e.z(),
+                  e_image.x(), e_image.y(), e_image.z(), nees_image);
     const double ratio = r.diagnostics.rms_mm / std::max(tr.edge_sigma_mm, 1e-9);
     st.max_resid_ratio = std::max(st.max_resid_ratio, ratio);
     st.sum_resid_ratio += ratio;
@@ -134,10 +148,12 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
                     << " sigma " << r.diagnostics.sigma_edge_mm << " (edge noise " << tr.edge_sigma_mm << ") coverage "
                     << r.diagnostics.coverage << " inliers " << r.diagnostics.inlier_fraction << " clutter "
                     << r.diagnostics.clutter_touching << " opening " << r.diagnostics.opening_px << " NEES "
-                    << e.dot(r.P.ldlt().solve(e)) << " offset " << r.diagnostics.offset_mm;
+                    << e.dot(r.P.ldlt().solve(e)) << " offset " << r.diagnostics.offset_mm
+                    << "; the image's share (the calibration draw's -G xi taken off) " << e_image.transpose()
+                    << ", NEES against P_image " << nees_image;
     }
   } catch (const LocateRefused& ex) {
-    if (ex.result().flipped() && so.upside_down) {
+    if (ex.result().flipped() && so.upside_down && asymmetric) {
       ++st.flipped_detected;
       return;
     }
@@ -162,11 +178,14 @@ inline double nees_hi(int n) {
 }
 
 inline void print(const char* name, const FieldStats& st) {
-  std::printf("%s: %d scenes, %d located, %d ambiguous (truth offered), %d refused, upside down %d detected of %d (asymmetric), %d wrong; "
+  std::printf("%s: %d scenes, %d located (%d of them turned-over mirror-symmetric parts), %d ambiguous (truth offered), %d refused, "
+              "upside down %d detected of %d (asymmetric), %d wrong; "
               "max error %.4f mm %.4f deg; mean NEES %.2f (95%% %.2f..%.2f); fit rms / edge noise mean %.2f max %.2f\n",
-              name, st.n, st.located, st.ambiguous, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
+              name, st.n, st.located, st.turned_symmetric, st.ambiguous, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
               st.max_th, st.nees_sum / std::max(st.located, 1), nees_lo(std::max(st.located, 1)),
               nees_hi(std::max(st.located, 1)), st.sum_resid_ratio / std::max(st.located, 1), st.max_resid_ratio);
+  std::printf("  the image's share (error less the calibration draw's): max %.4f mm, mean NEES against P_image %.2f\n",
+              st.max_xy_image, st.nees_image_sum / std::max(st.located, 1));
   for (const auto& [c, k] : st.causes) std::printf("  %3d  %s\n", k, c.c_str());
 }
 

@@ -18,6 +18,8 @@ struct PartSymmetries {
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   std::vector<double> rotations_rad;  // turns about the centroid that map the part onto itself (0 included)
   bool mirror_symmetric = false;      // the turned-over part (y -> -y) can be laid onto the part
+  /// ... turned by this about the centroid: p -> R(mirror_rotation_rad) (M p - M c) + c, M: y -> -y.
+  double mirror_rotation_rad = 0;
 };
 
 inline double moved_defect(const Part& part, const std::vector<std::vector<Eigen::Vector2d>>& pts, bool mirror,
@@ -60,8 +62,10 @@ inline PartSymmetries part_symmetries(const Part& part) {
       }
       const double th = (a + b) / 2;
       if (moved_defect(part, pts, mirror, th, s.centroid) > 0.01) continue;
-      if (mirror) s.mirror_symmetric = true;
-      else s.rotations_rad.push_back(std::remainder(th, 2 * M_PI));
+      if (mirror) {
+        if (!s.mirror_symmetric) s.mirror_rotation_rad = std::remainder(th, 2 * M_PI);
+        s.mirror_symmetric = true;
+      } else s.rotations_rad.push_back(std::remainder(th, 2 * M_PI));
     }
   }
   return s;
@@ -77,6 +81,17 @@ inline std::vector<Eigen::Vector3d> equivalent_poses(const PartSymmetries& s, co
     out.emplace_back(t.x(), t.y(), pose.z() + r * 180 / M_PI);
   }
   return out;
+}
+
+/// For a mirror-symmetric part: the pose (x_mm, y_mm, theta_deg) of the part as drawn that covers
+/// what the turned-over part (the drawing mirrored y -> -y, as render_scene lays it) covers at
+/// `pose`. With p' = R(r) (M p - M c) + c on the part for every p on it (r the mirror rotation),
+///   R(theta) M p + t = R(theta - r) p' + t + R(theta) M c - R(theta - r) c.
+inline Eigen::Vector3d drawn_pose_of_turned_over(const PartSymmetries& s, const Eigen::Vector3d& pose) {
+  const double th = pose.z() * M_PI / 180, r = s.mirror_rotation_rad;
+  const Eigen::Vector2d mc(s.centroid.x(), -s.centroid.y());
+  const Eigen::Vector2d t = pose.head<2>() + Eigen::Rotation2Dd(th) * mc - Eigen::Rotation2Dd(th - r) * s.centroid;
+  return Eigen::Vector3d(t.x(), t.y(), (th - r) * 180 / M_PI);
 }
 
 }  // namespace sram::testparts

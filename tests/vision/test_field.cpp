@@ -40,7 +40,7 @@ TEST(PartSymmetries, RectangleBracketAndThirdPartyParts) {
 // vision/part_symmetry against the brute force: the rectangle turned by 180 deg about its centroid
 // (and turned over) is the same placement; the bracket turned by 180 deg is not, by millimetres.
 TEST(PartSymmetries, SamePlacementAgreesWithTheBruteForce) {
-  for (const Part& part : {dxf_part("ezdxf_forms.dxf", 20), bracket()}) {
+  for (const Part& part : {dxf_part("ezdxf_forms.dxf", 20), bracket(), dxf_part("d2g_1.dxf", 0)}) {
     const PartSymmetries sym = part_symmetries(part);
     const PartIndex index(part);
     const Eigen::Vector3d pose(12.0, -30.0, 25.0);
@@ -53,6 +53,14 @@ TEST(PartSymmetries, SamePlacementAgreesWithTheBruteForce) {
     EXPECT_EQ(same_placement(part, index, rad, part, index, turned_rad, 0.05), has_rotation(sym, 180));
     if (!has_rotation(sym, 180)) {
       EXPECT_GT(placement_defect_mm(part, rad, index, turned_rad), 1.0);
+    }
+    // The turned-over part at a pose covers what the drawn part covers at drawn_pose_of_turned_over.
+    if (sym.mirror_symmetric) {
+      const Part turned = mirrored(part);
+      const PartIndex tindex(turned);
+      const Eigen::Vector3d d = drawn_pose_of_turned_over(sym, pose);
+      const Eigen::Vector3d d_rad(d.x(), d.y(), d.z() * M_PI / 180);
+      EXPECT_TRUE(same_placement(turned, tindex, rad, part, index, d_rad, 0.01));
     }
     // The same pose is always the same placement; a 0.2 mm shift never is.
     EXPECT_TRUE(same_placement(part, index, rad, part, index, rad, 1e-9));
@@ -76,14 +84,18 @@ TEST(Field, HeldOutPartsAndCamera) {
     std::printf("%s part %d: mirror-symmetric %d, %zu rotation(s)\n", file, index, syms.back().mirror_symmetric,
                 syms.back().rotations_rad.size());
   }
+  // SRAM_FIELD_SEED: the first scene's seed (default 5000; another base draws other scenes).
+  const int base = std::getenv("SRAM_FIELD_SEED") ? std::atoi(std::getenv("SRAM_FIELD_SEED")) : 5000;
   const CameraModel cam = field_holdout_camera();
   FieldStats st;
-  std::mt19937 rng(2026);
+  std::mt19937 rng(2026 + (base - 5000));
   for (int i = 0; i < total; ++i) {
     const size_t k = i % parts.size();
-    run_one(parts[k], cam, rng, 5000 + i, 0.2, st, false, &syms[k]);
+    run_one(parts[k], cam, rng, base + i, 0.2, st, false, &syms[k]);
   }
   print("held-out parts and camera", st);
+  // Every scene is accounted for (SRAM_FIELD_ONLY leaves the others out).
+  EXPECT_EQ(st.located + st.ambiguous + st.refused + st.flipped_detected + st.wrong_unlocated, st.n);
   EXPECT_EQ(st.wrong, 0);
   EXPECT_EQ(st.flipped_detected, st.flipped_expected);
   EXPECT_LE(st.max_xy, 0.1);
