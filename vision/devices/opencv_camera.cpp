@@ -13,7 +13,18 @@ bool OpenCvCamera::open(std::string& error) {
   bool index = !device_.empty() && device_.find_first_not_of("0123456789") == std::string::npos;
   bool ok = false;
   try {
-    ok = index ? capture_->open(std::stoi(device_), cv::CAP_ANY) : capture_->open(device_, cv::CAP_ANY);
+    if (index) {
+      ok = capture_->open(std::stoi(device_), cv::CAP_ANY);
+    } else {
+      // Named backends, not CAP_ANY: CAP_ANY ends with the gphoto2 backend, which for any name the
+      // others refuse autodetects USB still cameras (1.2 s here, and libgphoto2 leaks 22 kB doing
+      // it: LeakSanitizer in the asan stage). A workcell camera is V4L2, a file, a stream, a
+      // GStreamer pipeline or an image sequence.
+      for (int api : {cv::CAP_V4L2, cv::CAP_FFMPEG, cv::CAP_GSTREAMER, cv::CAP_IMAGES}) {
+        if (api == cv::CAP_V4L2 && device_.rfind("/dev/video", 0) != 0) continue;
+        if ((ok = capture_->open(device_, api) && capture_->isOpened())) break;
+      }
+    }
   } catch (const cv::Exception& e) {
     error = name() + ": " + e.what();
     return false;
