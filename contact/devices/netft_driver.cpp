@@ -5,17 +5,9 @@
 
 #include "contact/devices/netft_xml.hpp"
 #include "contact/devices/thread_priority.hpp"
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
-namespace {
-
-int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
-
 void rdt_to_tool(const rdt::Record& r, const NetFtConfig& c, Eigen::Vector3d& force_N, Eigen::Vector3d& torque_Nm) {
   Eigen::Vector3d f(r.counts[0], r.counts[1], r.counts[2]);
   Eigen::Vector3d t(r.counts[3], r.counts[4], r.counts[5]);
@@ -128,7 +120,7 @@ void NetFtDriver::accept(const rdt::Record& r) {
   lost_.fetch_add(lost, std::memory_order_relaxed);
   if (r.status != 0) faults_.fetch_add(1, std::memory_order_relaxed);
   ForceSample s;
-  s.stamp_ns = now_ns();
+  s.stamp_ns = monotonic_ns();
   s.status = r.status;
   s.sequence = r.rdt_sequence;
   rdt_to_tool(r, config_, s.force_N, s.torque_Nm);

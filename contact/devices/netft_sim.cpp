@@ -8,14 +8,10 @@
 
 #include "contact/devices/netft_xml.hpp"
 #include "contact/devices/thread_priority.hpp"
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
 namespace {
-
-int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 int32_t to_counts(double v, double per_unit) {
   double c = std::round(v * per_unit);
@@ -114,14 +110,14 @@ void NetFtSim::handle_request(const uint8_t* data, long n, const sockaddr_in& fr
 
 void NetFtSim::run() {
   const int64_t period_ns = static_cast<int64_t>(std::llround(1e9 / config_.rate_hz));
-  int64_t next = now_ns();
+  int64_t next = monotonic_ns();
   uint8_t buf[256];
   std::array<uint8_t, rdt::kRecordSize> previous{};
   bool have_previous = false;
   std::array<int32_t, 6> raw = raw_counts(next);
   while (!stop_.load()) {
     // Wait for a request or the next tick, whichever comes first (sub-ms: ppoll).
-    int64_t wait = next - now_ns();
+    int64_t wait = next - monotonic_ns();
     if (wait > 0) {
       sockaddr_in from{};
       long n = socket_.receive(buf, sizeof buf, static_cast<int>(std::min<int64_t>(wait / 1000000, 20)), &from);
@@ -129,15 +125,15 @@ void NetFtSim::run() {
         handle_request(buf, n, from, raw);
         continue;
       }
-      if (next - now_ns() > 0) {
-        timespec ts{0, static_cast<long>(std::max<int64_t>(0, next - now_ns()))};
+      if (next - monotonic_ns() > 0) {
+        timespec ts{0, static_cast<long>(std::max<int64_t>(0, next - monotonic_ns()))};
         if (ts.tv_nsec < 1000000) nanosleep(&ts, nullptr);
-        if (next - now_ns() > 0) continue;
+        if (next - monotonic_ns() > 0) continue;
       }
     }
     int64_t t = next;
     next += period_ns;
-    if (now_ns() - next > 100 * period_ns) next = now_ns();  // after a long stall, do not burst
+    if (monotonic_ns() - next > 100 * period_ns) next = monotonic_ns();  // after a long stall, do not burst
     raw = raw_counts(t);
     if (!streaming_.load() || silent_.load()) continue;
     auto take = [&](NetFtFault f) {

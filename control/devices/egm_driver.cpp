@@ -5,16 +5,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "registration/monotonic_clock.hpp"
+
 namespace sram {
-namespace {
-
-int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
-
 EgmDriver::EgmDriver(EgmConfig config) : config_(std::move(config)) {}
 
 EgmDriver::~EgmDriver() { close(); }
@@ -89,7 +82,7 @@ void EgmDriver::close() {
 }
 
 void EgmDriver::handle(const uint8_t* data, long n, const sockaddr_in& from) {
-  int64_t t_rx = now_ns();
+  int64_t t_rx = monotonic_ns();
   egm::RobotMessage m;
   if (from.sin_addr.s_addr != controller_.sin_addr.s_addr || n <= 0 || n > 2048 ||
       !egm::decode_robot(data, static_cast<size_t>(n), m)) {
@@ -127,7 +120,7 @@ void EgmDriver::handle(const uint8_t* data, long n, const sockaddr_in& from) {
   if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(delay_ms));
   // The controller's address and the port it sent from: EGM answers to the sender.
   if (socket_.send_to(bytes.data(), bytes.size(), from)) replies_.fetch_add(1, std::memory_order_relaxed);
-  if (now_ns() - t_rx > static_cast<int64_t>(config_.late_reply_ms * 1e6)) late_.fetch_add(1, std::memory_order_relaxed);
+  if (monotonic_ns() - t_rx > static_cast<int64_t>(config_.late_reply_ms * 1e6)) late_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void EgmDriver::receive_loop() {

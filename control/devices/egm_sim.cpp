@@ -4,19 +4,11 @@
 
 #include <time.h>
 
-#include <chrono>
 #include <cmath>
 
+#include "registration/monotonic_clock.hpp"
+
 namespace sram {
-namespace {
-
-int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
-
 EgmSim::EgmSim(EgmSimConfig config) : config_(std::move(config)), rng_(config_.noise_seed) {
   actual_ = config_.start;
   target_ = config_.start;
@@ -66,7 +58,7 @@ void EgmSim::run() {
   const int64_t period_ns = static_cast<int64_t>(std::llround(config_.cycle_ms * 1e6));
   const double alpha = 1.0 - std::exp(-1.0 / config_.lag_cycles);
   std::normal_distribution<double> noise(0.0, config_.feedback_noise_mm > 0 ? config_.feedback_noise_mm : 1.0);
-  int64_t next = now_ns();
+  int64_t next = monotonic_ns();
   uint32_t seq = 0;
   std::string previous;
   uint8_t buf[2048];
@@ -77,7 +69,7 @@ void EgmSim::run() {
     return v > 0;
   };
   while (!stop_.load()) {
-    int64_t wait = next - now_ns();
+    int64_t wait = next - monotonic_ns();
     if (wait > 0) {
       long n = socket_.receive(buf, sizeof buf, static_cast<int>(std::min<int64_t>(wait / 1000000, 20)));
       if (n != 0) {
@@ -91,15 +83,15 @@ void EgmSim::run() {
         }
         continue;
       }
-      if (next - now_ns() > 0) {
-        timespec ts{0, static_cast<long>(std::max<int64_t>(0, next - now_ns()))};
+      if (next - monotonic_ns() > 0) {
+        timespec ts{0, static_cast<long>(std::max<int64_t>(0, next - monotonic_ns()))};
         if (ts.tv_nsec < 1000000) nanosleep(&ts, nullptr);
-        if (next - now_ns() > 0) continue;
+        if (next - monotonic_ns() > 0) continue;
       }
     }
     int64_t t = next;
     next += period_ns;
-    if (now_ns() - next > 100 * period_ns) next = now_ns();
+    if (monotonic_ns() - next > 100 * period_ns) next = monotonic_ns();
     egm::RobotMessage m;
     {
       std::lock_guard<std::mutex> lock(mutex_);

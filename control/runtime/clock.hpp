@@ -1,4 +1,5 @@
-// CLOCK_MONOTONIC in ns and absolute-deadline sleeps (POSIX clock_nanosleep, TIMER_ABSTIME):
+// Absolute-deadline sleeps on the cell's clock (registration/monotonic_clock.hpp; POSIX
+// clock_nanosleep, TIMER_ABSTIME):
 // the runtime's threads wake on a fixed grid, not "period after the last wake-up", so lateness
 // does not accumulate.
 #pragma once
@@ -6,13 +7,9 @@
 #include <cstdint>
 #include <time.h>
 
-namespace sram {
+#include "registration/monotonic_clock.hpp"
 
-inline int64_t monotonic_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
-}
+namespace sram {
 
 /// Sleeps until the absolute CLOCK_MONOTONIC time deadline_ns (returns at once if it passed).
 inline void sleep_until_ns(int64_t deadline_ns) {

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <opencv2/imgproc.hpp>
 
+#include "registration/monotonic_clock.hpp"
+
 namespace sram {
 namespace {
 
@@ -126,8 +128,7 @@ bool AravisCamera::grab(cv::Mat& image, int64_t& stamp_ns, std::string& error, i
     }
   }
   g_object_unref(buffer);
-  stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                 std::chrono::steady_clock::now().time_since_epoch()).count();
+  stamp_ns = monotonic_ns();
   return ok;
 }
 

@@ -1,10 +1,11 @@
 #include "vision/devices/files_camera.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
 
@@ -61,8 +62,7 @@ bool FilesCamera::grab(cv::Mat& image, int64_t& stamp_ns, std::string& error, in
   if (m.depth() != CV_8U) m.convertTo(m, CV_8U, m.depth() == CV_16U ? 1.0 / 256 : 1.0);
   if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
   image = m;
-  stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                 std::chrono::steady_clock::now().time_since_epoch()).count();
+  stamp_ns = monotonic_ns();
   return true;
 }
 

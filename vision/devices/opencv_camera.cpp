@@ -1,7 +1,8 @@
 #include "vision/devices/opencv_camera.hpp"
 
-#include <chrono>
 #include <opencv2/videoio.hpp>
+
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
 
@@ -54,8 +55,7 @@ bool OpenCvCamera::grab(cv::Mat& image, int64_t& stamp_ns, std::string& error, i
     error = name() + ": no frame (end of the video or device gone)";
     return false;
   }
-  stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                 std::chrono::steady_clock::now().time_since_epoch()).count();
+  stamp_ns = monotonic_ns();
   return true;
 }
 

@@ -1,6 +1,6 @@
 #include "vision/devices/sim_camera.hpp"
 
-#include <chrono>
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
 
@@ -16,8 +16,7 @@ bool SimCamera::grab(cv::Mat& image, int64_t& stamp_ns, std::string& error, int)
   RenderOptions o = options_;
   o.seed = options_.seed + frame_++;
   image = render_parts(parts_, poses_, camera_, o);
-  stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                 std::chrono::steady_clock::now().time_since_epoch()).count();
+  stamp_ns = monotonic_ns();
   return !image.empty();
 }
 
