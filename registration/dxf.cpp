@@ -14,6 +14,12 @@ namespace {
 
 constexpr double kChordErrorMm = 1e-3;   // ELLIPSE and SPLINE polylines
 constexpr double kZeroLengthMm = 1e-9;   // shorter entities are dropped with a warning
+// A few bytes of ELLIPSE or SPLINE can ask for any number of chords: a 1 um chord error on a
+// curve 120 m across is 58 000 of them (fuzzing found it), on 1e9 mm two million. A circle of
+// radius R needs pi sqrt(R / (2 e)) chords, so 50 000 covers R up to 500 m; a drawing's pieces,
+// about 150 bytes each with their layer and type, are capped at 150 MB.
+constexpr size_t kMaxChordsPerCurve = 50000;
+constexpr size_t kMaxPieces = 1000000;
 
 struct Pair {
   int code = 0;
@@ -148,6 +154,9 @@ class Reader {
       out_.warnings.push_back(located(name_, e.line, "zero-length " + e.type + " dropped"));
       return;
     }
+    if (out_.primitives.size() >= kMaxPieces)
+      throw InputError(located(name_, e.line, "the drawing has more than " + std::to_string(kMaxPieces) +
+                                                  " pieces (lines, arcs and curve chords); not a part drawing?"));
     out_.primitives.push_back(p);
     const Pair* layer = e.find(8);
     out_.layers.push_back(layer ? layer->value : "0");
@@ -221,6 +230,11 @@ class Reader {
             split(ta, tm, pa, pm, depth + 1);
             split(tm, tb, pm, pb, depth + 1);
           } else {
+            // At most 40 calls (the depth) come between two leaves, so this bounds the work too.
+            if (pts.size() > kMaxChordsPerCurve)
+              throw InputError(located(name_, e.line, e.type + " needs more than " + std::to_string(kMaxChordsPerCurve) +
+                                                          " chords for a 0.001 mm chord error: a curve hundreds of metres"
+                                                          " across (units? $INSUNITS)"));
             pts.push_back(pb);
           }
         };

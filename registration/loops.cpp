@@ -1,13 +1,13 @@
 #include "registration/loops.hpp"
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_types.h>
+#include <flann/flann.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 #include "registration/error.hpp"
 
@@ -29,12 +29,19 @@ std::string at(const Vec2& p) { return "(" + fmt(p.x()) + ", " + fmt(p.y()) + ")
 struct UnionFind {
   std::vector<int> parent;
   explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int i) { return parent[i] == i ? i : parent[i] = find(parent[i]); }
+  int find(int i) {  // iterative: a chain of a million joined endpoints must not recurse
+    int root = i;
+    while (parent[root] != root) root = parent[root];
+    while (parent[i] != root) i = std::exchange(parent[i], root);
+    return root;
+  }
   void join(int a, int b) { parent[find(a)] = find(b); }
 };
 
 // Endpoint 2k is the start of piece k, 2k+1 its end. Clusters endpoints within `tol` (kd-tree
-// radius search, transitive) and returns the vertex id of each endpoint.
+// radius search, transitive) and returns the vertex id of each endpoint. All endpoints are asked
+// in one FLANN call: PCL's per-point radiusSearch enters an OpenMP region each time, which cost
+// 10 us a query (fuzzing found a 58 000-piece drawing taking 1.4 s here).
 std::vector<int> cluster_endpoints(const std::vector<Primitive>& prims, double tol) {
   const int m = static_cast<int>(prims.size()) * 2;
   if (m == 0) return {};
@@ -45,23 +52,29 @@ std::vector<int> cluster_endpoints(const std::vector<Primitive>& prims, double t
     pts[2 * k + 1] = prims[k].b;
   }
   for (const Vec2& p : pts) centre += p / m;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-  for (const Vec2& p : pts)
-    cloud->push_back(pcl::PointXYZ(float(p.x() - centre.x()), float(p.y() - centre.y()), 0.0f));
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud(cloud);
-  UnionFind uf(m);
-  std::vector<int> idx;
-  std::vector<float> d2;
+  std::vector<float> xy(2 * static_cast<size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    xy[2 * i] = static_cast<float>(pts[i].x() - centre.x());
+    xy[2 * i + 1] = static_cast<float>(pts[i].y() - centre.y());
+  }
+  const flann::Matrix<float> cloud(xy.data(), m, 2);
+  flann::Index<flann::L2_Simple<float>> tree(cloud, flann::KDTreeSingleIndexParams(15));
+  tree.buildIndex();
   // Float storage: search a little wider, then decide in double.
   double extent = 0.0;
   for (const Vec2& p : pts) extent = std::max(extent, (p - centre).cwiseAbs().maxCoeff());
   const double slack = 1e-6 * (1.0 + extent);
-  for (int i = 0; i < m; ++i) {
-    tree.radiusSearch((*cloud)[i], tol + slack, idx, d2);
-    for (int j : idx)
-      if (j != i && (pts[i] - pts[j]).norm() <= tol) uf.join(i, j);
-  }
+  const float radius = static_cast<float>(tol + slack);
+  flann::SearchParams params;  // exact (a single k-d tree is searched to the end), one thread
+  params.sorted = false;
+  params.cores = 1;
+  std::vector<std::vector<size_t>> idx;
+  std::vector<std::vector<float>> d2;
+  tree.radiusSearch(cloud, idx, d2, radius * radius, params);  // L2_Simple: squared distances
+  UnionFind uf(m);
+  for (int i = 0; i < m; ++i)
+    for (size_t j : idx[i])
+      if (static_cast<int>(j) != i && (pts[i] - pts[j]).norm() <= tol) uf.join(i, static_cast<int>(j));
   std::vector<int> vertex(m);
   for (int i = 0; i < m; ++i) vertex[i] = uf.find(i);
   return vertex;

@@ -181,6 +181,22 @@ TEST(Dxf, ZeroLengthDroppedWithWarningAndTextIgnored) {
   EXPECT_EQ(d.entity_counts.at("TEXT"), 1);
 }
 
+// A few bytes of ELLIPSE may ask for any number of chords (fuzzing: a 120 m ellipse, 58 000 of
+// them from 2.6 kB). A circle of radius R needs about pi sqrt(R / 2e) chords for a chord error e:
+// 28 000 at R = 160 m is accepted, 70 000 at R = 1 km refused, naming the entity's line.
+TEST(Dxf, CurveChordCountIsBounded) {
+  auto circle_ellipse = [](double r) {
+    return dxf({"  0", "ELLIPSE", " 10", "0", " 20", "0", " 11", num(r), " 21", "0", " 40", "1", " 41", "0",
+                " 42", num(2 * M_PI)});
+  };
+  const DxfDrawing big = parse_dxf(circle_ellipse(1.6e5), "t.dxf");
+  const double expected = M_PI * std::sqrt(1.6e5 / 2e-3);
+  EXPECT_GT(big.primitives.size(), 0.5 * expected);
+  EXPECT_LT(big.primitives.size(), 2.0 * expected);
+  const std::string e = error_of(circle_ellipse(1e6));
+  EXPECT_NE(e.find("t.dxf:5: ELLIPSE needs more than 50000 chords"), std::string::npos) << e;
+}
+
 TEST(Dxf, BrokenInputNamesTheLine) {
   EXPECT_NE(error_of("").find("t.dxf: empty file"), std::string::npos);
   EXPECT_NE(error_of("AutoCAD Binary DXF\r\n\x1a").find("binary DXF"), std::string::npos);
