@@ -325,6 +325,77 @@ TEST(BoundedWear, ConsiderTermStaysTheSizeOfOneContactsSensitivity) {
   EXPECT_LT(consider, 0.04);
 }
 
+// Is information thrown away at the start of lap 2 (issue 12)? The bounded estimator with the
+// rate state (window 500 + 250, each window's contacts taken as observing rho at its mean
+// machined length, older chunks folded at their age) against the batch bound of the same model:
+// every contact i observes rho at its own machined length s_i, i.e. z_now through
+// T_i = [I_4 | -(s_now - s_i) / 1000 e_dr], and the prior N([rho0, -rate], blkdiag(P0, sigma_v^2))
+// at s = 0 is carried to s_now by F (no rate walk here, so the bound is exact):
+//   A = (F Sigma0 F')^-1 + sum_i T_i' J_i' S^-1 J_i T_i,  bound = sqrt([A^-1]_dr,dr).
+// The same bound with v known exactly (sigma_v -> 0) shows what the extrapolation from the data's
+// centroid to the tool now costs: at lap 2's start dr is the end point of a line fitted to one lap.
+TEST(BoundedWear, RateStateSigmaIsTheBatchBoundOfTheLineFit) {
+  const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
+  const double rate = 0.1 / 12.0;
+  const size_t n_total = 15000;
+  FieldJob fj{clean_job(4), 0.1, -1, 0.0};
+  const auto obs = field_observations(model->contour(), fj, n_total);
+  const RegistrationConfig c = exact_config(fj.base);
+  BoundedConfig bc;
+  bc.wear_rate_mm_per_m = rate;
+  bc.wear_rate_sigma_mm_per_m = rate;
+  bc.wear_rate_walk_mm_per_m_per_sqrt_m = 0.0;
+  BoundedRegistration est(model, c, bc);
+  const size_t lap = static_cast<size_t>(perimeter(model->contour()) / fj.base.spacing_mm);
+  const Mat2 S_inv = c.S.inverse();
+  std::vector<double> s(n_total, 0.0);
+  for (size_t i = 1; i < n_total; ++i) s[i] = s[i - 1] + (obs[i].p_t - obs[i - 1].p_t).norm();
+  // Batch bound over obs[0..k] at rho (per-contact Gauss-Newton information, correspondences at rho).
+  auto bound = [&](size_t k, const Vec4& rho, double sigma_v) {
+    Registration all(model, c);
+    for (size_t i = 0; i <= k; ++i) all.add(obs[i]);
+    all.set_rho(rho);
+    const std::vector<Feature> f = all.correspondences();
+    Mat5 Sigma0 = Mat5::Zero();
+    Sigma0.topLeftCorner<4, 4>() = c.P0;
+    Sigma0(kRate, kRate) = sigma_v * sigma_v;
+    Mat5 F = Mat5::Identity();
+    F(kDr, kRate) = s[k] / 1000.0;
+    Mat5 A = Mat5::Zero();
+    if (sigma_v > 0.0) A = (F * Sigma0 * F.transpose()).inverse();
+    for (size_t i = 0; i <= k; ++i) {
+      const NormalEquations ne = evaluate_cost({obs[i]}, {f[i]}, rho, rho, Mat4::Zero(), S_inv, c.tool,
+                                               c.contact_model, false);
+      Eigen::Matrix<double, 4, 5> T = Eigen::Matrix<double, 4, 5>::Zero();
+      T.leftCols<4>().setIdentity();
+      T(kDr, kRate) = -(s[k] - s[i]) / 1000.0;
+      A += T.transpose() * ne.information * T;
+    }
+    if (sigma_v > 0.0) return std::sqrt(A.inverse()(kDr, kDr));
+    // v known: the rate's row and column drop out; the prior is P0 on rho.
+    const Mat4 A4 = A.topLeftCorner<4, 4>() + c.P0.inverse();
+    return std::sqrt(A4.inverse()(kDr, kDr));
+  };
+  const std::vector<size_t> checks = {lap + lap / 10, 2 * lap, 4 * lap};
+  size_t next = 0;
+  for (size_t i = 0; i < n_total && next < checks.size(); ++i) {
+    if (i > 0) est.advance(s[i] - s[i - 1]);
+    est.add(obs[i]);
+    if ((i + 1) % 5 && i != checks[next]) continue;
+    est.update();
+    if (i != checks[next]) continue;
+    ++next;
+    const double sigma = std::sqrt(est.covariance()(kDr, kDr));
+    const double b = bound(i, est.rho(), rate), b_known = bound(i, est.rho(), 0.0);
+    std::printf("after %zu contacts (%.2f laps): sigma_dr %.5f mm, batch bound %.5f (ratio %.3f), with v known %.5f\n",
+                i + 1, (i + 1.0) / lap, sigma, b, sigma / b, b_known);
+    EXPECT_GT(sigma, 0.97 * b);  // Eq. 17's full Hessian differs from the Gauss-Newton bound a little
+    EXPECT_LT(sigma, 1.05 * b);  // and nothing more is lost
+    EXPECT_LT(b_known, 0.9 * b);  // the extrapolation by the rate is a part of sigma_dr
+  }
+  EXPECT_EQ(next, checks.size());
+}
+
 TEST(BoundedWear, ZeroSigmaIsBitIdenticalAndNoWearIsUnbiased) {
   const auto model = std::make_shared<CadModel>(testing::rounded_rectangle(160, 100, 10));
   const testing::SyntheticJob job = clean_job(2);
