@@ -30,7 +30,15 @@ controller:
   b_a: 300                    # N s/m
   k_a: 0                      # N/m
 sram:
-  rate_hz: 25
+  # 100 Hz, not the paper's 25: at lap 2's start dr is the end point of a line fitted to one lap,
+  # and at 25 Hz its sigma (0.0043 mm, the batch bound; 0.0050 with the probe's stiffness error)
+  # puts 0.01 mm at 2 sigma. The controller's 1 kHz positions carry independent noise (the
+  # robot.position_noise_mm the probe also averages), so 4 contacts per 40 ms instead of 1 give
+  # 4 times the information; the window and the fold chunk scale with the rate so that they still
+  # span about a lap (README, Estimator in the field).
+  rate_hz: 100
+  window_observations: 2000
+  fold_observations: 1000
   S_sigma_mm: [0.1, 0.1]
   sigma_a0_mm: 3
   sigma_a_min_mm: 0.01

@@ -88,7 +88,7 @@ TEST(FieldEstimation, WearRateStateIsReportedAndFollowsTheWornTool) {
   EXPECT_LT(sigma, 0.0083);  // the data narrowed the prior
   EXPECT_LT(std::abs(rate - true_rate), 3.0 * sigma + 0.001);  // (the estimator's machined length is the tool centre's)
   EXPECT_EQ(rs["prior_sigma_mm_per_m"].get<double>(), 0.0083);
-  EXPECT_LE(j["wear_tracking"]["dr_error_max_mm"].get<double>(), 0.012);
+  EXPECT_LE(j["wear_tracking"]["dr_error_max_mm"].get<double>(), 0.01);  // issue 12: 0.01 mm after lap 1
   const Scenario off = load_scenario(dir + "field_wear.yaml", {"path.laps=1", "sram.wear_rate_state=false"});
   const nlohmann::json jo = summary_json(simulate(off, load_part(off.part_dxf, off.part_index), false));
   ASSERT_TRUE(jo.contains("wear_state"));
