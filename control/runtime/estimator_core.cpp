@@ -34,17 +34,26 @@ bool EstimatorCore::push(const ObservationSample& s) {
   if (consistency_) consistency_->observe(obs->obs, estimator_.rho(), snapshot_.P_eq17);
   TimedObservation timed = *obs;
   if (config_.estimate && wear_) {
-    // Machined length for the wear random walk: the distance between consecutive contacts, less
-    // the position noise's share (E|d + n|^2 = |d|^2 + 2 tr S); a gap of more than 1.5 output
-    // periods is a lift-off, no wear across it.
+    // Machined length for the wear prediction: chords between contacts, less the position
+    // noise's share (E|d + n|^2 = |d|^2 + 2 tr S). A chord is taken once it is at least 10
+    // sigmas of that noise long (2 mm at S = 0.1^2 I): between consecutive contacts at 100 Hz
+    // (0.2 mm apart) sqrt(max(0, |dp|^2 - 2 tr S)) is dominated by the noise and its sum 20%
+    // short (8.5% at 50 Hz, 1.4% at 25 Hz; test_control MachinedLength.*); 2 mm chords of a
+    // 5.6 mm-radius arc are ~1% short of it. A gap of more than 1.5 output periods is a
+    // lift-off: no wear across it.
     const double period = 1.0 / config_.accumulator.output_rate_hz;
+    const double noise2 = 2.0 * config_.registration.S.trace();
     if (have_last_ && timed.t_s - last_t_s_ <= 1.5 * period) {
-      const double d2 = (timed.obs.p_t - last_p_).squaredNorm() - 2.0 * config_.registration.S.trace();
-      estimator_.advance(std::sqrt(std::max(0.0, d2)));
+      const double d2 = (timed.obs.p_t - last_p_).squaredNorm();
+      if (d2 >= 100.0 * noise2) {
+        estimator_.advance(std::sqrt(d2 - noise2));
+        last_p_ = timed.obs.p_t;
+      }
+    } else {
+      last_p_ = timed.obs.p_t;  // the chord starts at this contact
     }
     have_last_ = true;
     last_t_s_ = timed.t_s;
-    last_p_ = timed.obs.p_t;
   }
   if (config_.estimate && config_.gate.enabled()) {
     const Innovation inn = observation_innovation(*nominal_, config_.registration, estimator_.rho(), snapshot_.P, timed.obs);

@@ -100,8 +100,8 @@ class EstimatorCore {
   bool gate_armed_ = false;        // the last update left rho at its optimum (innovation_gate.hpp)
   bool wear_ = false;              // machined length goes to the estimator's wear prediction
   bool have_last_ = false;
-  double last_t_s_ = 0;
-  Vec2 last_p_ = Vec2::Zero();
+  double last_t_s_ = 0;             // the last contact's time (lift-off test)
+  Vec2 last_p_ = Vec2::Zero();      // where the current machined-length chord starts
   int since_update_ = 0;
   uint64_t accumulated_ = 0;
 };
