@@ -52,6 +52,9 @@ std::vector<MonteCarloRun> run_montecarlo(const Scenario& s, const Part& part, i
         const SimulationReport r = simulate(si, part, false);
         run.rho_final = r.sram.rho_final;
         run.error = r.sram.rho_final - r.setup.rho_true;
+        // A worn tool ends smaller than it started: the final estimate is scored against the tool
+        // as it is at the end (dr_true - wear), not against the radius it had at the start.
+        run.error(kDr) += r.sram.tool_wear_mm;
         run.nees = nees(run.error, r.sram.P_final);
         run.converged = converged(run.error);
         run.path_error_rms_nominal_mm = r.nominal.path_error_rms_mm;
