@@ -51,6 +51,12 @@ std::vector<cv::Point3f> board_points(cv::Size board, double square_mm) {
   return pts;
 }
 
+std::vector<cv::Point3f> table_points(cv::Size board, double square_mm) {
+  std::vector<cv::Point3f> pts = board_points(board, square_mm);
+  for (auto& p : pts) p.y = -p.y;
+  return pts;
+}
+
 CalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const std::vector<std::string>& names,
                                    cv::Size board, double square_mm, int flags, const CornerOptions& copt) {
   if (images.size() != names.size()) throw InputError("calibrate: one name per image is needed");
@@ -124,7 +130,7 @@ TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, 
   if (!find_board_corners(image, board, corners, copt))
     throw InputError(located(name, 0, "chessboard with " + std::to_string(board.width) + "x" +
                                           std::to_string(board.height) + " inner corners not found"));
-  const std::vector<cv::Point3f> obj = board_points(board, square_mm);
+  const std::vector<cv::Point3f> obj = table_points(board, square_mm);
   TableExtrinsics ext;
   cv::solvePnP(obj, corners, K, dist, ext.rvec, ext.tvec_mm, false, cv::SOLVEPNP_ITERATIVE);
   ext.rms_px = view_rms(obj, corners, ext.rvec, ext.tvec_mm, K, dist);

@@ -36,6 +36,12 @@ bool find_board_corners(const cv::Mat& image, cv::Size board, std::vector<cv::Po
 /// Board corners in the board frame: (col * square, row * square, 0), row-major as OpenCV.
 std::vector<cv::Point3f> board_points(cv::Size board, double square_mm);
 
+/// The same corners in the table frame: (col * square, -row * square, 0). OpenCV orders the
+/// corners so that its board frame has z pointing away from the camera (into the table); the
+/// table frame is that frame turned over about its x axis (y and z negated), so that z points up
+/// towards the camera and a part's top face lies at z = +thickness.
+std::vector<cv::Point3f> table_points(cv::Size board, double square_mm);
+
 /// Calibrates from `images` (8-bit gray or BGR, all the same size) of a board with `board`
 /// inner corners (cols x rows) and squares of `square_mm`. `flags`: cv::CALIB_* (e.g.
 /// CALIB_FIX_ASPECT_RATIO, which keeps fx/fy = 1). Throws InputError naming the image when a
@@ -58,8 +64,8 @@ cv::Matx<double, 6, 6> pnp_covariance(const std::vector<cv::Point3f>& obj, const
                                       const cv::Vec3d& rvec, const cv::Vec3d& tvec_mm, const cv::Matx33d& K,
                                       const cv::Vec<double, 5>& dist);
 
-/// Pose of the table (= the board's frame, board lying on the table) from one image, given the
-/// intrinsics. Throws InputError naming `name` when the board is not found.
+/// Pose of the table (table_points' frame: origin at the board's first corner, z up, board
+/// lying on the table) from one image, given the intrinsics. Throws InputError naming `name` when the board is not found.
 TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, cv::Size board, double square_mm,
                                  const cv::Matx33d& K, const cv::Vec<double, 5>& dist,
                                  const CornerOptions& corners = {});

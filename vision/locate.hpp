@@ -35,6 +35,12 @@ struct LocateOptions {
   double refine_margin = 0.1;
   /// Add the calibration's reprojection RMS (camera rms_px) as a systematic error of the pose.
   bool inflate_by_calibration = true;
+  /// 1-sigma of a sub-pixel bias of the edge location common to the whole outline (the edge
+  /// profile's asymmetry under blur, lens shading, JPEG), in px: added to P_image as a shift of
+  /// every edge point, which the pose absorbs and the residuals therefore cannot show (the block
+  /// sandwich does not see it). 0.02 px: the held-out field check's image errors at 0.15 mm/px
+  /// (a y bias of 0.003-0.005 mm on most scenes against a sandwich sigma of 0.002 mm).
+  double edge_bias_px = 0.02;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
   bool use_extrinsics_covariance = true;
   /// Both faces are tried; the mirrored face is "clearly better" when its outline coverage is

@@ -98,9 +98,15 @@ TEST(CameraCalibration, TableExtrinsicsMatchTheViewPose) {
   const auto images = load(names);
   const CalibrationResult r = calibrate_camera(images, names, cv::Size(9, 6), 25.0, cv::CALIB_FIX_ASPECT_RATIO);
   const TableExtrinsics t = table_extrinsics(images[0], names[0], cv::Size(9, 6), 25.0, r.K, r.dist);
-  // solvePnP with the final intrinsics lands on calibrateCamera's pose for that view.
+  // solvePnP with the final intrinsics lands on calibrateCamera's pose for that view, turned
+  // over about the board's x axis (the table frame's z points up, to the camera).
+  cv::Matx33d Rv, Rt;
+  cv::Rodrigues(r.rvecs[0], Rv);
+  cv::Rodrigues(t.rvec, Rt);
   EXPECT_LT(cv::norm(t.tvec_mm - r.tvecs_mm[0]), 0.5);  // mm, at ~400 mm range
-  EXPECT_LT(cv::norm(t.rvec - r.rvecs[0]), 2e-3);
+  EXPECT_LT(cv::norm(Rt - Rv * cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1)), 2e-3);
+  const cv::Vec3d centre = -(Rt.t() * t.tvec_mm);  // the camera lies above the table: z > 0
+  EXPECT_GT(centre[2], 300.0);
   EXPECT_NEAR(t.rms_px, r.per_view_error_px[0], 0.02);
   EXPECT_THROW(table_extrinsics(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), "black.png", cv::Size(9, 6), 25.0, r.K,
                                 r.dist),

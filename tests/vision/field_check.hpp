@@ -14,6 +14,7 @@
 #include <string>
 
 #include "part_symmetries.hpp"
+#include "scene_parts.hpp"
 #include "registration/error.hpp"
 #include "vision/locate.hpp"
 #include "vision/render_scene.hpp"
@@ -29,6 +30,11 @@ struct FieldStats {
   // The image's own share of the error: the error less the calibration draw's (-G xi, to first
   // order), against P_image; reported, not asserted.
   double max_xy_image = 0, nees_image_sum = 0;
+  // Table calibrations (table_calibration): their tvec 1-sigma and the 6-dof NEES of their
+  // real error against their own covariance, summed.
+  int calibrations = 0;
+  Eigen::Vector3d calib_tvec_sd_sum = Eigen::Vector3d::Zero();
+  double calib_nees_sum = 0;
   std::map<std::string, int> causes;
 };
 
@@ -48,7 +54,8 @@ inline Eigen::Vector3d pose_error(const Eigen::Vector3d& pose, const Eigen::Vect
 // (right or "confident wrong"), an ambiguous result (right only if a candidate is the truth),
 // "flipped" for an upside-down asymmetric part, or a refusal that names its cause.
 inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng, unsigned seed, double flip_share,
-             FieldStats& st, bool dump = false, const PartSymmetries* symmetries = nullptr) {
+             FieldStats& st, bool dump = false, const PartSymmetries* symmetries = nullptr,
+             bool table_calibration = false) {
   const PartSymmetries sym = symmetries ? *symmetries : part_symmetries(part);
   const bool asymmetric = !sym.mirror_symmetric;
   std::uniform_real_distribution<double> u01(0, 1);
@@ -71,21 +78,33 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   so.seed = seed;
   SceneTruth tr;
   const auto t0 = std::chrono::steady_clock::now();
-  // The camera as it really is: the calibrated one moved by a draw from the calibration's own
-  // extrinsics covariance, so that P's calibration share is tested against a real error.
-  CameraModel real = cam;
+  // The camera as it really is and the calibrated one. With table_calibration, `cam` is the
+  // real camera and the calibrated one comes from a board image of it (field_table_calibration:
+  // calib's solvePnP with its own covariance, the scene's seed drawing the image noise).
+  // Otherwise the real camera is the calibrated `cam` moved by a draw from its extrinsics
+  // covariance. Either way P's calibration share meets a real error.
+  CameraModel real = cam, calibrated = cam;
   Eigen::Matrix<double, 6, 1> xi = Eigen::Matrix<double, 6, 1>::Zero();
-  if (cam.has_extrinsics_cov()) {
-    const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(cam.extrinsics_cov);
+  if (cam.has_extrinsics_cov() || table_calibration) {
+    // Drawn in either case, so that both draw the same scenes (poses, lights) from `rng`.
     std::normal_distribution<double> n01(0, 1);
     Eigen::Matrix<double, 6, 1> z;
     for (int k = 0; k < 6; ++k) z(k) = n01(rng);
-    xi = llt.matrixL() * z;
-    for (int k = 0; k < 3; ++k) real.rvec[k] += xi(k), real.tvec_mm[k] += xi(k + 3);
+    if (!table_calibration) {
+      xi = Eigen::LLT<Eigen::Matrix<double, 6, 6>>(cam.extrinsics_cov).matrixL() * z;
+      for (int k = 0; k < 3; ++k) real.rvec[k] += xi(k), real.tvec_mm[k] += xi(k + 3);
+    }
   }
   // SRAM_FIELD_ONLY=SEED: only that scene is rendered and located (the draws above still run,
   // so it is the same scene as in the full run).
   if (std::getenv("SRAM_FIELD_ONLY") && std::strtoul(std::getenv("SRAM_FIELD_ONLY"), nullptr, 10) != seed) return;
+  if (table_calibration) {
+    calibrated = field_table_calibration(real, 0x5EED0000u + seed);
+    for (int k = 0; k < 3; ++k) xi(k) = real.rvec[k] - calibrated.rvec[k], xi(k + 3) = real.tvec_mm[k] - calibrated.tvec_mm[k];
+    st.calib_tvec_sd_sum += Eigen::Vector3d(calibrated.extrinsics_cov.diagonal().tail<3>()).cwiseSqrt();
+    st.calib_nees_sum += xi.dot(calibrated.extrinsics_cov.ldlt().solve(xi));
+    ++st.calibrations;
+  }
   const cv::Mat img = render_scene(part, truth, real, so, &tr);
   const auto t1 = std::chrono::steady_clock::now();
   if (std::getenv("SRAM_TIMING")) std::printf("render %.1f ms\n", std::chrono::duration<double, std::milli>(t1 - t0).count());
@@ -95,7 +114,7 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   ++st.n;
   st.flipped_expected += so.upside_down && asymmetric;
   try {
-    const LocateResult r = locate_part(img, part, cam, lo_opt);
+    const LocateResult r = locate_part(img, part, calibrated, lo_opt);
     if (std::getenv("SRAM_TIMING"))
       std::printf("locate %.1f ms\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
     if (so.upside_down && (asymmetric || !r.diagnostics.mirror_symmetric)) {
@@ -186,6 +205,10 @@ inline void print(const char* name, const FieldStats& st) {
               nees_hi(std::max(st.located, 1)), st.sum_resid_ratio / std::max(st.located, 1), st.max_resid_ratio);
   std::printf("  the image's share (error less the calibration draw's): max %.4f mm, mean NEES against P_image %.2f\n",
               st.max_xy_image, st.nees_image_sum / std::max(st.located, 1));
+  if (st.calibrations)
+    std::printf("  table calibrations: %d, mean tvec 1-sigma %.4f %.4f %.4f mm, mean NEES of their error (6 dof) %.2f\n",
+                st.calibrations, st.calib_tvec_sd_sum.x() / st.calibrations, st.calib_tvec_sd_sum.y() / st.calibrations,
+                st.calib_tvec_sd_sum.z() / st.calibrations, st.calib_nees_sum / st.calibrations);
   for (const auto& [c, k] : st.causes) std::printf("  %3d  %s\n", k, c.c_str());
 }
 

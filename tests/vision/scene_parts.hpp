@@ -10,9 +10,13 @@
 #include <sstream>
 #include <string>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "calib/camera_calibration.hpp"
 #include "registration/dxf.hpp"
 #include "registration/loops.hpp"
 #include "vision/camera_model.hpp"
+#include "vision/render.hpp"
 
 namespace sram::testparts {
 
@@ -60,15 +64,70 @@ inline CameraModel field_dev_camera() {
 }
 
 // Held-out camera (not used while developing): 1600 x 1200 from 950 mm, tilted 3 degrees,
-// principal point off centre, stronger barrel distortion, a table calibration covariance.
+// principal point off centre, stronger barrel distortion. Its table frame is the frame of the
+// table calibration board (field_board(): the first inner corner at the origin, the board's
+// middle at (80, -50) mm below the view's middle), so the camera as it really is has no
+// covariance: the field check calibrates it (field_table_calibration()).
 inline CameraModel field_holdout_camera() {
-  CameraModel c = look_at_camera(1600, 1200, {12, -50, 950}, {0, 0}, 0.15, {-0.11, 0.05, 0.0004, -0.0003, -0.01});
+  CameraModel c = look_at_camera(1600, 1200, {92, -100, 950}, {80, -50}, 0.15, {-0.11, 0.05, 0.0004, -0.0003, -0.01});
   c.K(0, 2) += 9.5;
   c.K(1, 2) -= 6.0;
-  Eigen::Matrix<double, 6, 1> sd;
-  sd << 2e-4, 2e-4, 1e-4, 0.03, 0.03, 0.2;  // rad, mm: what a 9x6 board PnP gives at this range
-  c.extrinsics_cov = sd.cwiseAbs2().asDiagonal();
   return c;
+}
+
+// The table calibration board of the held-out camera: 9 x 6 inner corners, 20 mm squares
+// (200 x 140 mm, the white paper around it the table's), lying on the table.
+inline cv::Size field_board() { return {9, 6}; }
+inline double field_board_square_mm() { return 20.0; }
+
+// The board's black squares as parts, in the table frame of calib's table_points (corner (col,
+// row) at (col * sq, -row * sq)): squares (a, b), a = -1..cols-1, b = -1..rows-1, black where
+// a + b is even.
+inline std::vector<Part> board_black_squares(cv::Size board, double sq) {
+  std::vector<Part> squares;
+  for (int b = -1; b < board.height; ++b)
+    for (int a = -1; a < board.width; ++a) {
+      if ((a + b + 2) % 2) continue;
+      const Vec2 p0(a * sq, -(b + 1) * sq), p1((a + 1) * sq, -(b + 1) * sq), p2((a + 1) * sq, -b * sq), p3(a * sq, -b * sq);
+      Part part;
+      part.outer = {make_segment(p0, p1), make_segment(p1, p2), make_segment(p2, p3), make_segment(p3, p0)};
+      squares.push_back(part);
+    }
+  return squares;
+}
+
+// An image of the board on the table seen by `real` (the camera as it is): exact coverage
+// (vision/render), optics blur, uneven light, sensor noise drawn from `seed`, JPEG 90 as the
+// scenes.
+inline cv::Mat field_board_image(const CameraModel& real, unsigned seed) {
+  const std::vector<Part> squares = board_black_squares(field_board(), field_board_square_mm());
+  RenderOptions o;
+  o.bright_part = false;  // black squares on white paper
+  o.part_level = 200;
+  o.table_level = 35;
+  o.blur_px = 1.0;
+  o.noise_sigma = 2.5;  // about the scenes' shot noise at level 200 (6000 e- full well)
+  o.supersample = 8;
+  o.seed = seed;
+  const cv::Mat img = render_parts(squares, std::vector<Eigen::Vector3d>(squares.size(), Eigen::Vector3d::Zero()), real, o);
+  std::vector<uchar> jpg;
+  cv::imencode(".jpg", img, jpg, {cv::IMWRITE_JPEG_QUALITY, 90});
+  return cv::imdecode(jpg, cv::IMREAD_GRAYSCALE);
+}
+
+// The camera as `sram calibrate camera --table` writes it, from one board image of `real`
+// with the noise of `seed`: the table extrinsics by calib's table_extrinsics (solvePnP) with
+// the covariance it reports, through calibrated_camera (the CAMERA.yaml code). The intrinsics
+// are taken as known (real's; their own error is not simulated).
+inline CameraModel field_table_calibration(const CameraModel& real, unsigned seed) {
+  const cv::Mat img = field_board_image(real, seed);
+  const TableExtrinsics ext = table_extrinsics(img, "board " + std::to_string(seed), field_board(),
+                                               field_board_square_mm(), real.K, real.dist);
+  CalibrationResult intr;
+  intr.image_size = cv::Size(real.width, real.height);
+  intr.K = real.K;
+  intr.dist = real.dist;
+  return calibrated_camera(intr, real.name, {}, &ext);
 }
 
 // A part of a third-party drawing in ../shared/data/dxf, its frame moved to its bounding-box

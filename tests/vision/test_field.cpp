@@ -68,6 +68,29 @@ TEST(PartSymmetries, SamePlacementAgreesWithTheBruteForce) {
   }
 }
 
+// The field check's table calibration: the held-out camera's extrinsics from board images
+// (calib's solvePnP on field_board_image) are near the truth and their error agrees with the
+// covariance the calibration reports is not optimistic: the mean 6-dof NEES of 24 boards stays
+// below its 95% upper bound (7.4); above 2, so that it is not grossly conservative either.
+TEST(Field, TableCalibrationOfTheHeldOutCameraIsHonest) {
+  const CameraModel real = field_holdout_camera();
+  const int n = 24;
+  double nees = 0;
+  Eigen::Vector3d sd = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const CameraModel c = field_table_calibration(real, 0x5EED0000u + 7 * i);
+    Eigen::Matrix<double, 6, 1> xi;
+    for (int k = 0; k < 3; ++k) xi(k) = real.rvec[k] - c.rvec[k], xi(k + 3) = real.tvec_mm[k] - c.tvec_mm[k];
+    ASSERT_LT(xi.tail<3>().norm(), 1.0) << "board " << i;
+    nees += xi.dot(c.extrinsics_cov.ldlt().solve(xi));
+    sd += Eigen::Vector3d(c.extrinsics_cov.diagonal().tail<3>()).cwiseSqrt();
+  }
+  std::printf("table calibration, %d boards: mean tvec 1-sigma %.4f %.4f %.4f mm, mean NEES %.2f\n", n, sd.x() / n,
+              sd.y() / n, sd.z() / n, nees / n);
+  EXPECT_GT(nees / n, 2.0);
+  EXPECT_LT(nees / n, 7.4);
+}
+
 // In CI with 24 scenes (seeds 5000-5023, about 1 s of CPU each); the 200 with
 //   SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.HeldOut*
 TEST(Field, HeldOutPartsAndCamera) {
@@ -91,7 +114,7 @@ TEST(Field, HeldOutPartsAndCamera) {
   std::mt19937 rng(2026 + (base - 5000));
   for (int i = 0; i < total; ++i) {
     const size_t k = i % parts.size();
-    run_one(parts[k], cam, rng, base + i, 0.2, st, false, &syms[k]);
+    run_one(parts[k], cam, rng, base + i, 0.2, st, false, &syms[k], true);
   }
   print("held-out parts and camera", st);
   // Every scene is accounted for (SRAM_FIELD_ONLY leaves the others out).

@@ -82,7 +82,11 @@ void run_random(const Part& part, const CameraModel& cam, bool bright, bool clut
     ro.light_gradient = 0.4;
     ro.blur_px = 1.2;
     const cv::Mat img = render_part(part, truth, cam, ro);
-    const LocateResult r = locate_part(img, part, cam);
+    // The ideal renderer's edges have no common sub-pixel bias: the fit's own covariance is
+    // what is checked here (the field check tests the bias term on the realistic renderer).
+    LocateOptions lo;
+    lo.edge_bias_px = 0;
+    const LocateResult r = locate_part(img, part, cam, lo);
     EXPECT_FALSE(r.ambiguous) << "pose " << truth.transpose();
     Eigen::Vector3d e = r.pose - truth;
     e.z() = std::remainder(e.z(), 360.0);
