@@ -1,5 +1,6 @@
 #include "vision/locate.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -349,6 +350,19 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   dg.P_calibration = P_cal;
   res.P = dg.P_image + P_cal;
   if (!res.P.allFinite() || !res.pose.allFinite()) throw InputError("image: the pose fit did not converge");
+  const double sd_xy = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(res.P.topLeftCorner<2, 2>()).eigenvalues()(1)));
+  const double sd_th = std::sqrt(std::max(0.0, res.P(2, 2)));
+  if ((o.max_position_sigma_mm > 0 && sd_xy > o.max_position_sigma_mm) ||
+      (o.max_angle_sigma_deg > 0 && sd_th > o.max_angle_sigma_deg)) {
+    res.status = "refused";
+    res.message = "the view does not determine the pose to the tolerance: its 1-sigma is " + fmt(sd_xy) + " mm / " +
+                  fmt(sd_th) + " deg (at most " + fmt(o.max_position_sigma_mm) + " mm / " + fmt(o.max_angle_sigma_deg) +
+                  " deg)" +
+                  (dg.clutter_touching ? " (the part touches other objects in view: the edges left let the fit's offset and wall "
+                              "band trade with the position)"
+                            : "");
+    throw LocateRefused("image: no pose: " + res.message, res);
+  }
   return res;
 }
 

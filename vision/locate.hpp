@@ -52,6 +52,13 @@ struct LocateOptions {
   double max_sigma_px = 1.0;      // robust residual sigma, in pixels at the part
   double min_coverage = 0.6;      // fraction of the outline with inlier edge points
   double min_inlier_fraction = 0.5;
+  /// A pose whose own P (image and calibration) does not assure the tolerance is refused: the
+  /// largest 1-sigma of the position (the xy block's largest eigenvalue) and of the angle at
+  /// most these (0.1 mm / 0.05 deg at 3 sigma; 0: no limit). An outline whose offset and wall
+  /// band can trade with the position (a plain rectangle with objects against two sides, in
+  /// front light) is fitted cleanly but not determined.
+  double max_position_sigma_mm = 0.1 / 3;
+  double max_angle_sigma_deg = 0.05 / 3;
 };
 
 struct LocateCandidate {

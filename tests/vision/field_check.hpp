@@ -120,7 +120,12 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     if (so.upside_down && (asymmetric || !r.diagnostics.mirror_symmetric)) {
       ++st.wrong, ++st.wrong_unlocated;
       ADD_FAILURE() << "upside-down part located as a pose, seed " << seed << " (part mirror-symmetric "
-                    << sym.mirror_symmetric << ", locate says " << r.diagnostics.mirror_symmetric << ")";
+                    << sym.mirror_symmetric << ", locate says " << r.diagnostics.mirror_symmetric << "; error against the "
+                    << "covering drawn pose "
+                    << (sym.mirror_symmetric ? Eigen::RowVector3d(pose_error(r.pose, drawn_pose_of_turned_over(sym, truth), sym).transpose())
+                                             : Eigen::RowVector3d(Eigen::RowVector3d::Constant(NAN)))
+                    << ", sigma " << r.diagnostics.sigma_edge_mm << " mirrored sigma " << r.diagnostics.mirrored_sigma_mm
+                    << " coverage " << r.diagnostics.coverage << " mirrored " << r.diagnostics.mirrored_coverage << ")";
       return;
     }
     // A mirror-symmetric part turned over is the same job either way: its pose is scored against
