@@ -35,6 +35,12 @@ struct LocateOptions {
   double refine_margin = 0.1;
   /// Add the calibration's reprojection RMS (camera rms_px) as a systematic error of the pose.
   bool inflate_by_calibration = true;
+  /// 1-sigma of a sub-pixel bias of the edge location common to the whole outline (the edge
+  /// profile's asymmetry under blur, lens shading, JPEG), in px: added to P_image as a shift of
+  /// every edge point, which the pose absorbs and the residuals therefore cannot show (the block
+  /// sandwich does not see it). 0.02 px: the held-out field check's image errors at 0.15 mm/px
+  /// (a y bias of 0.003-0.005 mm on most scenes against a sandwich sigma of 0.002 mm).
+  double edge_bias_px = 0.02;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
   bool use_extrinsics_covariance = true;
   /// Both faces are tried; the mirrored face is "clearly better" when its outline coverage is
@@ -46,6 +52,13 @@ struct LocateOptions {
   double max_sigma_px = 1.0;      // robust residual sigma, in pixels at the part
   double min_coverage = 0.6;      // fraction of the outline with inlier edge points
   double min_inlier_fraction = 0.5;
+  /// A pose whose own P (image and calibration) does not assure the tolerance is refused: the
+  /// largest 1-sigma of the position (the xy block's largest eigenvalue) and of the angle at
+  /// most these (0.1 mm / 0.05 deg at 3 sigma; 0: no limit). An outline whose offset and wall
+  /// band can trade with the position (a plain rectangle with objects against two sides, in
+  /// front light) is fitted cleanly but not determined.
+  double max_position_sigma_mm = 0.1 / 3;
+  double max_angle_sigma_deg = 0.05 / 3;
 };
 
 struct LocateCandidate {
