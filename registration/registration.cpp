@@ -86,6 +86,7 @@ void Registration::add(const Observation& obs) {
   Observation o = obs;
   o.u_n /= n;  // exactly unit, so that both contact models see the same direction
   observations_.push_back(o);
+  deflection_mm_.push_back(config_.tool.deflection_mm(o.force_N));  // (a division the passes no longer make)
 }
 
 namespace {
@@ -152,6 +153,27 @@ NearFeature near_feature(const Primitive& p, const Vec2& q) {
         n.feature.p = da <= db ? p.a : p.b;  // a vertex (Point), margin 0
         n.distance = (q - n.feature.p).norm();
       }
+      return n;
+    }
+  }
+  if (p.kind == Primitive::Kind::Segment) {
+    // closest_point's segment branch without the normal (the same operations, so the same bits).
+    const Vec2 ab = p.b - p.a;
+    const double len2 = ab.squaredNorm();
+    if (len2 > 0.0) {
+      const double s = (q - p.a).dot(ab) / len2;
+      NearFeature n;
+      if (s <= 0.0 || s >= 1.0) {  // a vertex (Point), margin 0
+        n.feature.p = s <= 0.0 ? p.a : p.b;
+        n.distance = (q - n.feature.p).norm();
+        return n;
+      }
+      const double len = std::sqrt(len2);
+      n.feature.kind = Feature::Kind::Line;
+      n.feature.p = p.a;
+      n.feature.t = ab / len;
+      n.distance = (q - (p.a + s * ab)).norm();
+      n.margin = std::min(s, 1.0 - s) * len;
       return n;
     }
   }
@@ -245,22 +267,49 @@ Feature Registration::match_search(const Vec2& q, Match* hint) const {
 }
 
 void Registration::match_queries(const StateFrame& x, size_t first, size_t n, Vec2* q, Feature* features) const {
-  // q = R'(p_t - d) with R's entries hoisted; the same sums as query().
-  const double r00 = x.R(0, 0), r10 = x.R(1, 0), r01 = x.R(0, 1), r11 = x.R(1, 1);
-  const double dx = x.rho(kDx), dy = x.rho(kDy);
+  // q = R'(p_t - d) = c0 w_x + c1 w_y (R' 's columns c0, c1 hoisted): the same operations as
+  // query(), two lanes at a time.
+  const Vec2 c0(x.R(0, 0), x.R(0, 1)), c1(x.R(1, 0), x.R(1, 1)), d = x.rho.head<2>();
   const Observation* obs = observations_.data();
   Match* hints = hints_.data();
   for (size_t i = first; i < n; ++i) {
-    const double wx = obs[i].p_t.x() - dx, wy = obs[i].p_t.y() - dy;
-    const Vec2 qi(r00 * wx + r10 * wy, r01 * wx + r11 * wy);
+    const Vec2 w = obs[i].p_t - d;
+    const Vec2 qi = c0 * w.x() + c1 * w.y();
     q[i] = qi;
     Match& h = hints[i];
-    const double ex = qi.x() - h.q_full.x(), ey = qi.y() - h.q_full.y();
-    if (h.anchor >= 0 && ex * ex + ey * ey < h.safe2)
+    if (h.anchor >= 0 && (qi - h.q_full).squaredNorm() < h.safe2)
       features[i] = h.anchor_feature;  // inside the no-search ball (see Match)
     else
       features[i] = match_search(qi, &h);
   }
+}
+
+double Registration::match_and_cost_fast(const StateFrame& x, Feature* features) const {
+  const Vec2 c0(x.R(0, 0), x.R(0, 1)), c1(x.R(1, 0), x.R(1, 1)), d = x.rho.head<2>();  // as match_queries
+  const double wS = S_inv_(0, 0), r0 = config_.tool.radius_mm + x.rho(kDr);
+  const Observation* obs = observations_.data();
+  const double* defl = deflection_mm_.data();
+  Match* hints = hints_.data();
+  const size_t n = observations_.size();
+  double L = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 w = obs[i].p_t - d;
+    const Vec2 q = c0 * w.x() + c1 * w.y();
+    Match& h = hints[i];
+    Feature& f = features[i];
+    if (h.anchor >= 0 && (q - h.q_full).squaredNorm() < h.safe2)
+      f = h.anchor_feature;
+    else
+      f = match_search(q, &h);
+    const double c = exact_cost_term_nominal(obs[i], q, r0 - defl[i], f, wS);
+    if (c >= 0.0) {
+      L += c;
+    } else {  // degenerate point: the reference, as exact_costs_iso
+      const Vec2 e = residual_error(obs[i], x, config_.tool, ContactModel::Exact, f);
+      L += 0.5 * e.dot(S_inv_ * e);
+    }
+  }
+  return L;
 }
 
 void Registration::match(const StateFrame& x, std::vector<Feature>* features, size_t first) const {
@@ -279,7 +328,7 @@ void Registration::match_and_sum(const StateFrame& x) {
     queries_.resize(n);
     match_queries(x, 0, n, queries_.data(), features_.data());
     add_exact_terms_iso(observations_.data(), queries_.data(), features_.data(), n, x, config_.tool, S_inv_,
-                        &cache_.nominal, &cache_.sums);
+                        &cache_.nominal, &cache_.sums, deflection_mm_.data());
   } else {
     for (size_t i = 0; i < n; ++i) {
       features_[i] = match_one(query(observations_[i], x), &hints_[i]);
@@ -295,11 +344,7 @@ double Registration::match_and_cost(const StateFrame& x, std::vector<Feature>* f
   features->resize(n);
   const Vec4 dp = x.rho - config_.rho0;
   double L = 0.5 * dp.dot(P0_inv_ * dp);
-  if (fast_) {
-    queries_.resize(n);
-    match_queries(x, 0, n, queries_.data(), features->data());
-    return L + exact_costs_iso(observations_.data(), queries_.data(), features->data(), n, x, config_.tool, S_inv_);
-  }
+  if (fast_) return L + match_and_cost_fast(x, features->data());
   const bool robust = config_.robust.kind != RobustKind::None;
   for (size_t i = 0; i < n; ++i) {
     const Observation& o = observations_[i];
@@ -379,7 +424,8 @@ const Registration::EquationCache& Registration::cached_equations(bool exact_hes
       queries_.resize(n);
       for (size_t i = cache_.n; i < n; ++i) queries_[i] = query(observations_[i], x);
       add_exact_terms_iso(observations_.data() + cache_.n, queries_.data() + cache_.n, features_.data() + cache_.n,
-                          n - cache_.n, x, config_.tool, S_inv_, &cache_.nominal, &cache_.sums);
+                          n - cache_.n, x, config_.tool, S_inv_, &cache_.nominal, &cache_.sums,
+                          deflection_mm_.data() + cache_.n);
     } else {
       for (size_t i = cache_.n; i < n; ++i)
         add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);

@@ -131,6 +131,10 @@ class Registration {
   void match_and_sum(const StateFrame& x);
   // match(x, features) and cost_at(x, *features) in one pass (the line search).
   double match_and_cost(const StateFrame& x, std::vector<Feature>* features) const;
+  // The same for fast_: one loop, each observation's query point, feature (inside the hint's
+  // no-search ball the hint's own, without a search) and cost term; the terms summed from 0 in
+  // index order as exact_costs_iso does, so the same number.
+  double match_and_cost_fast(const StateFrame& x, Feature* features) const;
   // exact_hessian: with the robust loss's rho'' term (covariance); else IRLS (Newton step).
   NormalEquations equations(const StateFrame& x, const std::vector<Feature>& features, bool exact_hessian = false) const;
   double cost_at(const StateFrame& x, const std::vector<Feature>& features) const;
@@ -166,6 +170,7 @@ class Registration {
   bool fast_ = false;
   Vec4 rho_;
   std::vector<Observation> observations_;
+  std::vector<double> deflection_mm_;  // config_.tool.deflection_mm(force_N), one per observation
   mutable std::vector<Match> hints_;  // closest-point search hints, one per observation matched
   std::vector<Feature> features_;  // valid at matched_rho_ for the first features_.size() observations
   std::vector<Feature> trial_;     // line-search scratch, swapped in when a step is accepted

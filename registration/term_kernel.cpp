@@ -5,9 +5,7 @@
 namespace sram {
 namespace {
 
-// Closer than this (mm) to the feature or to a circle's centre, the reference (with its guards)
-// takes over.
-constexpr double kMin = 1e-6;
+constexpr double kMin = kKernelMinMm;
 
 Vec2 J2(const Vec2& v) { return Vec2(-v.y(), v.x()); }
 
@@ -262,28 +260,6 @@ inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, co
   return true;
 }
 
-inline double nominal_cost(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS) {
-  double dist, side;
-  if (f.kind == Feature::Kind::Line) {
-    const Vec2 nl(f.t.y(), -f.t.x());
-    const double delta = nl.dot(q - f.p);
-    if (!(std::abs(delta) >= kMin)) return -1.0;
-    const double sigma = delta > 0.0 ? 1.0 : -1.0;
-    dist = sigma * delta;
-    side = sigma * nl.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
-  } else {
-    const double rc = f.kind == Feature::Kind::Circle ? f.radius : 0.0;
-    const Vec2 z = q - f.p;
-    const double s = z.norm();
-    if (!(s >= kMin) || !(std::abs(s - rc) >= kMin)) return -1.0;
-    const double sigma = s - rc > 0.0 ? 1.0 : -1.0;
-    dist = sigma * (s - rc);
-    side = sigma * z.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;  // m.u_n with m = sigma z / s, s > 0
-  }
-  const double eps = dist - side * r_eff;
-  return 0.5 * eps * eps * wS;
-}
-
 }  // namespace
 
 bool add_exact_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS,
@@ -292,10 +268,6 @@ bool add_exact_term_nominal(const Observation& obs, const Vec2& q, double r_eff,
   if (!nominal_term(obs, q, r_eff, f, wS, &acc)) return false;
   acc.store(nominal);
   return true;
-}
-
-double exact_cost_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS) {
-  return nominal_cost(obs, q, r_eff, f, wS);
 }
 
 void add_table_frame(const TermSums& n, const Mat2& R, TermSums* t) {
@@ -327,15 +299,17 @@ void add_table_frame(const TermSums& n, const Mat2& R, TermSums* t) {
 
 void add_exact_terms_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
                          const StateFrame& x, const ToolModel& tool, const Mat2& S_inv, TermSums* nominal,
-                         TermSums* table) {
+                         TermSums* table, const double* deflection_mm) {
   const double wS = S_inv(0, 0), r0 = tool.radius_mm + x.rho(kDr);
   size_t i = 0;
   while (i < n) {
     // Runs of regular points with the sums local (no call in the loop, so they can stay in
     // registers); a degenerate point ends the run and goes to the reference.
     PassSums acc(*nominal);
-    for (; i < n; ++i)
-      if (!nominal_term(obs[i], q[i], r0 - tool.deflection_mm(obs[i].force_N), features[i], wS, &acc)) break;
+    for (; i < n; ++i) {
+      const double defl = deflection_mm ? deflection_mm[i] : tool.deflection_mm(obs[i].force_N);
+      if (!nominal_term(obs[i], q[i], r0 - defl, features[i], wS, &acc)) break;
+    }
     acc.store(nominal);
     if (i == n) break;
     WeightedResidual r;
@@ -350,7 +324,7 @@ double exact_costs_iso(const Observation* obs, const Vec2* q, const Feature* fea
   const double wS = S_inv(0, 0), r0 = tool.radius_mm + x.rho(kDr);
   double L = 0.0;
   for (size_t i = 0; i < n; ++i) {
-    const double c = nominal_cost(obs[i], q[i], r0 - tool.deflection_mm(obs[i].force_N), features[i], wS);
+    const double c = exact_cost_term_nominal(obs[i], q[i], r0 - tool.deflection_mm(obs[i].force_N), features[i], wS);
     if (c >= 0.0) {
       L += c;
     } else {

@@ -27,9 +27,15 @@
 // left to the reference, which guards them.
 #pragma once
 
+#include <cmath>
+
 #include "registration/cost.hpp"
 
 namespace sram {
+
+/// Closer than this (mm) to the feature or to a circle's centre, the closed forms decline and
+/// the reference (with its guards) takes over.
+constexpr double kKernelMinMm = 1e-6;
 
 /// Sums of observation terms (no prior). Symmetric matrices are kept as their upper triangle
 /// until to_equations(); `extra` is hessian - information (the second-order residual terms).
@@ -77,18 +83,43 @@ double exact_cost_term(const Observation& obs, const StateFrame& x, const ToolMo
 /// radius); false and nothing added at a degenerate point, as add_exact_term.
 bool add_exact_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& feature,
                             double wS, TermSums* nominal);
-/// 1/2 eps^2 wS in the nominal frame, or a negative value at a degenerate point.
-double exact_cost_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& feature,
-                               double wS);
+/// 1/2 eps^2 wS in the nominal frame, or a negative value at a degenerate point (inline: the
+/// estimator's line search evaluates it in its matching loop).
+inline double exact_cost_term_nominal(const Observation& obs, const Vec2& q, double r_eff, const Feature& f,
+                                      double wS) {
+  constexpr double kMin = kKernelMinMm;
+  double dist, side;
+  if (f.kind == Feature::Kind::Line) {
+    const Vec2 nl(f.t.y(), -f.t.x());
+    const double delta = nl.dot(q - f.p);
+    if (!(std::abs(delta) >= kMin)) return -1.0;
+    const double sigma = delta > 0.0 ? 1.0 : -1.0;
+    dist = sigma * delta;
+    side = sigma * nl.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
+  } else {
+    const double rc = f.kind == Feature::Kind::Circle ? f.radius : 0.0;
+    const Vec2 z = q - f.p;
+    const double s = z.norm();
+    if (!(s >= kMin) || !(std::abs(s - rc) >= kMin)) return -1.0;
+    const double sigma = s - rc > 0.0 ? 1.0 : -1.0;
+    dist = sigma * (s - rc);
+    side = sigma * z.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;  // m.u_n with m = sigma z / s, s > 0
+  }
+  const double eps = dist - side * r_eff;
+  return 0.5 * eps * eps * wS;
+}
+
 /// Sums built in the nominal frame turned into the table frame at rotation R (adds to *table).
 void add_table_frame(const TermSums& nominal, const Mat2& R, TermSums* table);
 
 /// The terms of observations [0, n) at x against their features, q[i] their query points, S^-1
 /// isotropic: the closed form in the nominal frame into *nominal, degenerate points through the
 /// reference (table frame) into *table. The estimator's pass.
+/// deflection_mm: tool.deflection_mm(obs[i].force_N) per observation if the caller keeps them
+/// (the same numbers, so the same sums), else null.
 void add_exact_terms_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
                          const StateFrame& x, const ToolModel& tool, const Mat2& S_inv, TermSums* nominal,
-                         TermSums* table);
+                         TermSums* table, const double* deflection_mm = nullptr);
 /// sum_i 1/2 e_i' S^-1 e_i over the same (the line search's cost, without the prior).
 double exact_costs_iso(const Observation* obs, const Vec2* q, const Feature* features, size_t n,
                        const StateFrame& x, const ToolModel& tool, const Mat2& S_inv);
