@@ -154,42 +154,62 @@ namespace {
 
 // The pass's running sums held as pairs of doubles (one SSE2 / NEON register each, Eigen's
 // Array2d), so that a rank-one update a a' of a symmetric 4x4 is five packed multiply-adds
-// instead of ten scalar ones. The upper triangle's pairs: {00, 11} {22, 33} {01, 23} {02, 13}
-// {03, 12}. Loaded from and stored to TermSums, so a pass continued later sums in the same order.
+// instead of ten scalar ones. The information's pairs {00, 11} {22, 01} {02, 12} {03, 13}
+// {33, 23}: the first three are all that zeta zeta' (zeta_3 = 0) touches, and the entries a line
+// adds alone (22; 02 and 12 of the extra) sit in a lane 0 or in one pair. The extra
+// (hessian - information) of the nominal kernel has no row 3 (zeta_3 = 0, and a line's terms
+// are in rows 0-2), so it is held in three pairs; its row 3 in TermSums is left as loaded.
+// Loaded from and stored to TermSums, so a pass continued later sums in the same order; every
+// entry receives the same products in the same order as before this layout (bit for bit).
 using P2 = Eigen::Array2d;
 
-struct Sym4 {
-  P2 d01, d23, o01_23, o02_13, o03_12;
+struct Sym3 {  // {00, 11} {22, 01} {02, 12}
+  P2 a, b, c;
   void load(const double U[4][4]) {
-    d01 = P2(U[0][0], U[1][1]), d23 = P2(U[2][2], U[3][3]), o01_23 = P2(U[0][1], U[2][3]);
-    o02_13 = P2(U[0][2], U[1][3]), o03_12 = P2(U[0][3], U[1][2]);
+    a = P2(U[0][0], U[1][1]), b = P2(U[2][2], U[0][1]), c = P2(U[0][2], U[1][2]);
   }
   void store(double U[4][4]) const {
-    U[0][0] = d01(0), U[1][1] = d01(1), U[2][2] = d23(0), U[3][3] = d23(1), U[0][1] = o01_23(0);
-    U[2][3] = o01_23(1), U[0][2] = o02_13(0), U[1][3] = o02_13(1), U[0][3] = o03_12(0), U[1][2] = o03_12(1);
+    U[0][0] = a(0), U[1][1] = a(1), U[2][2] = b(0), U[0][1] = b(1), U[0][2] = c(0), U[1][2] = c(1);
+  }
+};
+struct Sym4 : Sym3 {  // and {03, 13} {33, 23}
+  P2 d, e;
+  void load(const double U[4][4]) {
+    Sym3::load(U);
+    d = P2(U[0][3], U[1][3]), e = P2(U[3][3], U[2][3]);
+  }
+  void store(double U[4][4]) const {
+    Sym3::store(U);
+    U[0][3] = d(0), U[1][3] = d(1), U[3][3] = e(0), U[2][3] = e(1);
   }
 };
 
-// The five pair products of a a', a = (lo, hi).
-struct Outer {
-  P2 d01, d23, o01_23, o02_13, o03_12;
-  Outer(const P2& lo, const P2& hi)
-      : d01(lo * lo), d23(hi * hi), o01_23(P2(lo(0), hi(0)) * P2(lo(1), hi(1))), o02_13(lo * hi),
-        o03_12(lo * P2(hi(1), hi(0))) {}
+// The pair products of z z' for z = (lo, z2, 0) (three) and of g g' for g = (lo, g2, g3) (five).
+struct Outer3 {
+  P2 a, b, c;
+  Outer3(const P2& lo, double z2) : a(lo * lo), b(P2(z2, lo(0)) * P2(z2, lo(1))), c(lo * z2) {}
+};
+struct Outer5 : Outer3 {
+  P2 d, e;
+  Outer5(const P2& lo, double g2, double g3) : Outer3(lo, g2), d(lo * g3), e(P2(g3, g2) * g3) {}
 };
 
-inline void add(Sym4* S, double alpha, const Outer& o) {
-  S->d01 += alpha * o.d01;
-  S->d23 += alpha * o.d23;
-  S->o01_23 += alpha * o.o01_23;
-  S->o02_13 += alpha * o.o02_13;
-  S->o03_12 += alpha * o.o03_12;
+inline void add(Sym3* S, double alpha, const Outer3& o) {
+  S->a += alpha * o.a;
+  S->b += alpha * o.b;
+  S->c += alpha * o.c;
+}
+inline void add(Sym4* S, double alpha, const Outer5& o) {
+  add(static_cast<Sym3*>(S), alpha, static_cast<const Outer3&>(o));
+  S->d += alpha * o.d;
+  S->e += alpha * o.e;
 }
 
 struct PassSums {
   double cost;
   P2 g_lo, g_hi, b_lo, b_hi;  // gradient, by_compliance
-  Sym4 info, extra;
+  Sym4 info;
+  Sym3 extra;
   explicit PassSums(const TermSums& t)
       : cost(t.cost), g_lo(t.gradient[0], t.gradient[1]), g_hi(t.gradient[2], t.gradient[3]),
         b_lo(t.by_compliance[0], t.by_compliance[1]), b_hi(t.by_compliance[2], t.by_compliance[3]) {
@@ -210,8 +230,8 @@ struct PassSums {
 // the CAD model gives it. The sums are the table frame's with every xy vector rotated back by R'.
 inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, const Feature& f, double wS,
                          PassSums* t) {
-  P2 g_lo, g_hi;
-  double eps, side;
+  P2 g_lo;
+  double g2, eps, side;
   if (f.kind == Feature::Kind::Line) {
     const Vec2 nl(f.t.y(), -f.t.x());
     const double delta = nl.dot(q - f.p);
@@ -220,14 +240,13 @@ inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, co
     const Vec2 m = sigma * nl, v = J2(m);
     side = sigma * nl.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
     eps = sigma * delta - side * r_eff;
-    g_lo = P2(-m.x(), -m.y()), g_hi = P2(v.dot(q), -side);
+    g_lo = -m.array(), g2 = v.dot(q);
     // info: + eps^2 wS e_t e_t'; extra: - eps wS (v e_t' + e_t v' over the xy rows)
     //        - eps wS (m.w + eps) e_t e_t'  (exact_term<true> with lambda = kappa = wS)
     const double el = eps * wS;
-    t->info.d23(0) += eps * el;
-    t->extra.o02_13(0) -= el * v.x();
-    t->extra.o03_12(1) -= el * v.y();
-    t->extra.d23(0) -= el * m.dot(q) + eps * el;
+    t->info.b(0) += eps * el;
+    t->extra.c -= el * v.array();
+    t->extra.b(0) -= el * m.dot(q) + eps * el;
   } else {
     const double rc = f.kind == Feature::Kind::Circle ? f.radius : 0.0;
     const Vec2 z = q - f.p;
@@ -240,23 +259,25 @@ inline bool nominal_term(const Observation& obs, const Vec2& q, double r_eff, co
     side = m.dot(obs.u_n) > 0.0 ? -1.0 : 1.0;
     eps = sigma * (s - rc) - side * r_eff;
     const double uQ = u.dot(f.p);
-    g_lo = P2(-m.x(), -m.y()), g_hi = P2(sigma * (u.x() * f.p.y() - u.y() * f.p.x()), -side);
+    g_lo = -m.array(), g2 = sigma * (u.x() * f.p.y() - u.y() * f.p.x());
     // zeta = [-v, -u.Q, 0]. info: + eps^2 wS / s^2 zeta zeta'; extra: + eps wS (sigma / s -
     // eps / s^2) zeta zeta' + eps wS sigma (u.Q) e_t e_t'  (exact_term<true>, beta = sigma / s)
     const double el = eps * wS * sigma;
     const double ci = eps * eps * wS * inv_s * inv_s, ce = el * inv_s - ci;
-    const Outer zz(P2(-v.x(), -v.y()), P2(-uQ, 0.0));
-    add(&t->info, ci, zz);
+    const Outer3 zz(-v.array(), -uQ);
+    add(static_cast<Sym3*>(&t->info), ci, zz);
     add(&t->extra, ce, zz);
-    t->extra.d23(0) += el * uQ;
+    t->extra.b(0) += el * uQ;
   }
+  const double g3 = -side;
+  const P2 g_hi(g2, g3);
   t->cost += 0.5 * eps * eps * wS;
   const double ew = eps * wS, fw = obs.force_N * side * wS;
   t->g_lo += ew * g_lo;
   t->g_hi += ew * g_hi;
   t->b_lo += fw * g_lo;
   t->b_hi += fw * g_hi;
-  add(&t->info, wS, Outer(g_lo, g_hi));
+  add(&t->info, wS, Outer5(g_lo, g2, g3));
   return true;
 }
 
