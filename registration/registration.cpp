@@ -188,30 +188,35 @@ NearFeature near_feature(const Primitive& p, const Vec2& q) {
 }  // namespace
 
 void Registration::full_match(const Vec2& q, Match* mt) const {
-  const Loop& loop = model_->contour();
-  const int m = static_cast<int>(loop.size());
   const ClosestPoint cp = model_->closest_point(q);
   const int a = cp.primitive >= 0 ? cp.primitive : 0;
+  anchor_at(q, a, cp.distance, feature_margin(model_->contour()[a], cp, q), cp.feature, mt);
+}
+
+void Registration::anchor_at(const Vec2& q, int a, double distance, double margin, const Feature& feature,
+                             Match* mt) const {
+  const Loop& loop = model_->contour();
+  const int m = static_cast<int>(loop.size());
   const int prev = (a + m - 1) % m, next = (a + 1) % m;
-  mt->anchor_feature = cp.feature;
+  mt->anchor_feature = feature;
   mt->anchor = a;
   mt->q_full = q;
   // Lower bound of the distance from q to the pieces not adjacent to the anchor: from the
   // anchor's clearance (1-Lipschitz distance), or, where that is too weak to certify anything,
-  // by checking those pieces (once per anchor).
+  // by checking those pieces (once per anchor; near_feature's distances, without atan2).
   const double inf = std::numeric_limits<double>::infinity();
-  double other3 = m <= 3 ? inf : model_->clearance(a) - cp.distance;
-  if (m > 3 && other3 < cp.distance + 1.0) {
+  double other3 = m <= 3 ? inf : model_->clearance(a) - distance;
+  if (m > 3 && other3 < distance + 1.0) {
     other3 = inf;
     for (int j = 0; j < m; ++j)
-      if (j != a && j != prev && j != next) other3 = std::min(other3, closest_point(loop[j], q).distance);
+      if (j != a && j != prev && j != next) other3 = std::min(other3, near_feature(loop[j], q).distance);
   }
   mt->other3 = other3;
   double other1 = other3;
   for (int j : {prev, next})
-    if (j != a) other1 = std::min(other1, closest_point(loop[j], q).distance);
+    if (j != a) other1 = std::min(other1, near_feature(loop[j], q).distance);
   mt->other1 = other1;
-  mt->safe2 = safe_radius2(cp.distance, feature_margin(loop[a], cp, q), other1);
+  mt->safe2 = safe_radius2(distance, margin, other1);
 }
 
 Feature Registration::match_search(const Vec2& q, Match* hint) const {
@@ -256,7 +261,9 @@ Feature Registration::match_search(const Vec2& q, Match* hint) const {
           mt.anchor_feature = cp.feature;
           mt.safe2 = safe_radius2(cp.distance, cp.margin, other1);
         } else {
-          full_match(q, &mt);  // the contact moved on to a neighbour: anchor there
+          // The contact moved on to a neighbour, provably the closest piece (ties to the lowest
+          // index, as the search): anchor there without searching again.
+          anchor_at(q, best_j, best.distance, best.margin, best.feature, &mt);
         }
         return best.feature;
       }

@@ -111,6 +111,9 @@ class Registration {
     Feature anchor_feature;
   };
   void full_match(const Vec2& q, Match* mt) const;
+  // The hint anchored at piece a, known to be the closest to q (at distance, its feature and
+  // feature_margin): the bounds of Match taken at q. (full_match after its search.)
+  void anchor_at(const Vec2& q, int a, double distance, double margin, const Feature& feature, Match* mt) const;
   Vec2 query(const Observation& obs, const StateFrame& x) const {
     if (config_.contact_model == ContactModel::Exact) return x.R.transpose() * (obs.p_t - x.rho.head<2>());
     return query_point(obs, x, config_.tool, config_.contact_model);

@@ -318,6 +318,19 @@ TEST(TermKernel, NominalPassEqualsThePerObservationSums) {
   EXPECT_EQ(got.cost, whole.cost);
   EXPECT_NEAR(exact_costs_iso(obs.data(), q.data(), features.data(), 300, x, tool(), S_inv), ref_cost,
               1e-12 * ref_cost);
+  // With the deflections kept per observation (as Registration does), the same sums to the bit.
+  std::vector<double> defl;
+  for (const Observation& o : obs) defl.push_back(tool().deflection_mm(o.force_N));
+  TermSums kept_nominal, kept_table;
+  add_exact_terms_iso(obs.data(), q.data(), features.data(), 300, x, tool(), S_inv, &kept_nominal, &kept_table,
+                      defl.data());
+  add_table_frame(kept_nominal, x.R, &kept_table);
+  const NormalEquations kept = equations_of(kept_table);
+  EXPECT_EQ(kept.hessian, whole.hessian);
+  EXPECT_EQ(kept.information, whole.information);
+  EXPECT_EQ(kept.gradient, whole.gradient);
+  EXPECT_EQ(kept.gradient_by_compliance, whole.gradient_by_compliance);
+  EXPECT_EQ(kept.cost, whole.cost);
 }
 
 }  // namespace

@@ -150,10 +150,20 @@ TEST(UpdateReference, MatchesEqualTheExhaustiveSearchWhileTheEstimateMoves) {
     const std::vector<Observation> all = testing::synthetic_observations(loop, job, 700);
     Registration reg(std::make_shared<CadModel>(loop), cfg);
     for (const Observation& o : all) reg.add(o);
-    int checked = 0;
-    for (int k = 0; k < 30; ++k) {
-      if (k >= 10) reg.set_rho(reg.rho() + ((k % 2) ? 1.0 : -1.0) * Vec4(0.3, -0.2, 0.2 * M_PI / 180, 0.1));
-      reg.update();
+    int checked = 0, costs_checked = 0;
+    for (int k = 0; k < 50; ++k) {
+      // Large moves, then small ones as BM_UpdateMoving's (most queries stay in their no-search
+      // ball, those near junctions leave it and re-anchor on the neighbour without a search).
+      const double sgn = (k % 2) ? 1.0 : -1.0;
+      if (k >= 10 && k < 30) reg.set_rho(reg.rho() + sgn * Vec4(0.3, -0.2, 0.2 * M_PI / 180, 0.1));
+      if (k >= 30) reg.set_rho(reg.rho() + sgn * Vec4(0.05, 0.05, 0.05 * M_PI / 180, 0.05));
+      const UpdateReport u = reg.update();
+      // The line search's cost (its matching and cost in one loop, nominal frame) is the cost
+      // at the accepted rho as cost() computes it (a fresh match, the table-frame cost terms).
+      if (u.accepted) {
+        EXPECT_NEAR(u.cost, reg.cost(), 1e-10 * (1.0 + u.cost)) << "update " << k;
+        ++costs_checked;
+      }
       const std::vector<Feature> got = reg.correspondences();
       const std::vector<Feature> ref = reference_features(loop, all, reg.rho(), cfg);
       ASSERT_EQ(got.size(), ref.size());
@@ -164,7 +174,8 @@ TEST(UpdateReference, MatchesEqualTheExhaustiveSearchWhileTheEstimateMoves) {
         ASSERT_EQ(got[i].radius, ref[i].radius);
       }
     }
-    EXPECT_EQ(checked, 30 * 700);
+    EXPECT_EQ(checked, 50 * 700);
+    EXPECT_GE(costs_checked, 40);
   }
 }
 
