@@ -124,7 +124,7 @@ TEST(TermKernel, SumsOverManyObservationsEqualEvaluateCost) {
   std::vector<Feature> features;
   TermSums sums;
   for (int i = 0; i < 300; ++i) {
-    const Case& c = cases()[size_t(i) % 4];
+    const Case c = cases()[size_t(i) % 4];  // a copy: cases() returns a temporary (ASan: use after free)
     Observation o;
     const double phi = M_PI * U(rng);
     o.p_t = c.feature.p + (c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng))) * Vec2(std::cos(phi), std::sin(phi));
@@ -293,7 +293,7 @@ TEST(TermKernel, NominalPassEqualsThePerObservationSums) {
   TermSums ref;
   double ref_cost = 0.0;
   for (int i = 0; i < 300; ++i) {
-    const Case& c = cases()[size_t(i) % 4];
+    const Case c = cases()[size_t(i) % 4];  // a copy: cases() returns a temporary (ASan: use after free)
     Observation o = random_observation(c, x, U, rng);
     if (i == 101 || i == 202) o.p_t = x.R * c.feature.p + x.rho.head<2>();  // degenerate: on the feature point
     obs.push_back(o);
