@@ -14,8 +14,10 @@ jobs="${SRAM_JOBS:-$(nproc)}"
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 
-# Suppressions are for third-party code only, each with its reason (tests/tsan.supp: GDAL).
+# Suppressions are for third-party code only, each with its reason (tests/tsan.supp: GDAL;
+# tests/lsan.supp: fontconfig and libltdl under PLplot).
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=0:strict_string_checks=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/tsan.supp${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
 # libgomp (OpenMP inside PCL/FLANN) is not built with TSan and its barriers look like races: one
