@@ -230,6 +230,29 @@ TEST(Locate, BadImagesAreClearErrors) {
                "2 part-sized objects");
 }
 
+// A pose whose own P does not assure the tolerance is refused, naming its 1-sigma: the same
+// image is located with the default limits and refused with limits below its own sigma.
+TEST(Locate, PoseLessCertainThanTheToleranceIsRefused) {
+  const Part part = bracket();
+  const CameraModel cam = overhead();
+  const cv::Mat img = render_part(part, {10, -5, 30}, cam, RenderOptions{});
+  const LocateResult ok = locate_part(img, part, cam);
+  const double sd_xy = std::sqrt(std::max(ok.P(0, 0), ok.P(1, 1))), sd_th = std::sqrt(ok.P(2, 2));
+  ASSERT_GT(sd_xy, 0.0);
+  for (int which = 0; which < 2; ++which) {
+    LocateOptions o;
+    if (which == 0) o.max_position_sigma_mm = 0.5 * sd_xy;
+    else o.max_angle_sigma_deg = 0.5 * sd_th;
+    try {
+      locate_part(img, part, cam, o);
+      ADD_FAILURE() << "not refused, limit " << which;
+    } catch (const LocateRefused& e) {
+      EXPECT_NE(std::string(e.what()).find("does not determine the pose to the tolerance"), std::string::npos) << e.what();
+      EXPECT_EQ(e.result().status, "refused");
+    }
+  }
+}
+
 TEST(Locate, InconsistentCameraIsAnError) {
   CameraModel cam = overhead();
   const cv::Mat img = render_part(bracket(), {0, 0, 0}, cam, RenderOptions{});
