@@ -292,31 +292,15 @@ void Registration::match_queries(const StateFrame& x, size_t first, size_t n, Ve
 }
 
 double Registration::match_and_cost_fast(const StateFrame& x, Feature* features) const {
-  const Vec2 c0(x.R(0, 0), x.R(0, 1)), c1(x.R(1, 0), x.R(1, 1)), d = x.rho.head<2>();  // as match_queries
-  const double wS = S_inv_(0, 0), r0 = config_.tool.radius_mm + x.rho(kDr);
-  const Observation* obs = observations_.data();
-  const double* defl = deflection_mm_.data();
-  Match* hints = hints_.data();
+  // The matching loop (query points kept), then the cost terms two observations at a time
+  // (pair_kernel.hpp: the lanes sum the even and the odd observations, added at the end).
   const size_t n = observations_.size();
-  double L = 0.0;
-  for (size_t i = 0; i < n; ++i) {
-    const Vec2 w = obs[i].p_t - d;
-    const Vec2 q = c0 * w.x() + c1 * w.y();
-    Match& h = hints[i];
-    Feature& f = features[i];
-    if (h.anchor >= 0 && (q - h.q_full).squaredNorm() < h.safe2)
-      f = h.anchor_feature;
-    else
-      f = match_search(q, &h);
-    const double c = exact_cost_term_nominal(obs[i], q, r0 - defl[i], f, wS);
-    if (c >= 0.0) {
-      L += c;
-    } else {  // degenerate point: the reference, as exact_costs_iso
-      const Vec2 e = residual_error(obs[i], x, config_.tool, ContactModel::Exact, f);
-      L += 0.5 * e.dot(S_inv_ * e);
-    }
-  }
-  return L;
+  queries_.resize(n);
+  match_queries(x, 0, n, queries_.data(), features);
+  double lanes[2];
+  exact_costs_iso_pairs(observations_.data(), queries_.data(), features, deflection_mm_.data(), n, x, config_.tool,
+                        S_inv_, lanes);
+  return lanes[0] + lanes[1];
 }
 
 void Registration::match(const StateFrame& x, std::vector<Feature>* features, size_t first) const {
@@ -334,8 +318,8 @@ void Registration::match_and_sum(const StateFrame& x) {
   if (fast_) {
     queries_.resize(n);
     match_queries(x, 0, n, queries_.data(), features_.data());
-    add_exact_terms_iso(observations_.data(), queries_.data(), features_.data(), n, x, config_.tool, S_inv_,
-                        &cache_.nominal, &cache_.sums, deflection_mm_.data());
+    add_exact_terms_iso_pairs(observations_.data(), queries_.data(), features_.data(), n, 0, x, config_.tool,
+                              S_inv_, &cache_.nominal, &cache_.sums, deflection_mm_.data());
   } else {
     for (size_t i = 0; i < n; ++i) {
       features_[i] = match_one(query(observations_[i], x), &hints_[i]);
@@ -402,14 +386,18 @@ void Registration::reset_cache(bool exact) const {
   add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
   cache_.terms = NormalEquations();
   cache_.sums = TermSums();
-  cache_.nominal = TermSums();
+  cache_.nominal = LaneSums();
   // (evaluate_cost's zero prior: adding it changes no bit of zero sums)
 }
 
 void Registration::finish_cache(size_t n) const {
   // Both results are remade from the running sums (the nominal-frame part turned to the table).
   TermSums sums = cache_.sums;
-  if (fast_) add_table_frame(cache_.nominal, StateFrame(rho_).R, &sums);
+  if (fast_) {  // the lanes added once (pair_kernel.hpp), then turned to the table frame
+    TermSums nominal;
+    cache_.nominal.add_to(&nominal);
+    add_table_frame(nominal, StateFrame(rho_).R, &sums);
+  }
   cache_.with_prior = NormalEquations();
   add_prior(rho_, config_.rho0, P0_inv_, &cache_.with_prior);
   sums.add_to(&cache_.with_prior);
@@ -430,9 +418,9 @@ const Registration::EquationCache& Registration::cached_equations(bool exact_hes
     if (fast_) {
       queries_.resize(n);
       for (size_t i = cache_.n; i < n; ++i) queries_[i] = query(observations_[i], x);
-      add_exact_terms_iso(observations_.data() + cache_.n, queries_.data() + cache_.n, features_.data() + cache_.n,
-                          n - cache_.n, x, config_.tool, S_inv_, &cache_.nominal, &cache_.sums,
-                          deflection_mm_.data() + cache_.n);
+      add_exact_terms_iso_pairs(observations_.data() + cache_.n, queries_.data() + cache_.n,
+                                features_.data() + cache_.n, n - cache_.n, cache_.n, x, config_.tool, S_inv_,
+                                &cache_.nominal, &cache_.sums, deflection_mm_.data() + cache_.n);
     } else {
       for (size_t i = cache_.n; i < n; ++i)
         add_term(observations_[i], x, config_.tool, config_.contact_model, features_[i], S_inv_, &cache_.sums);

@@ -20,6 +20,7 @@
 #include "registration/cad_model.hpp"
 #include "registration/cost.hpp"
 #include "registration/observation.hpp"
+#include "registration/pair_kernel.hpp"
 #include "registration/robust_loss.hpp"
 #include "registration/term_kernel.hpp"
 
@@ -134,9 +135,9 @@ class Registration {
   void match_and_sum(const StateFrame& x);
   // match(x, features) and cost_at(x, *features) in one pass (the line search).
   double match_and_cost(const StateFrame& x, std::vector<Feature>* features) const;
-  // The same for fast_: one loop, each observation's query point, feature (inside the hint's
-  // no-search ball the hint's own, without a search) and cost term; the terms summed from 0 in
-  // index order as exact_costs_iso does, so the same number.
+  // The same for fast_: match_queries, then the cost terms two observations at a time
+  // (pair_kernel.hpp's exact_costs_iso_pairs: even and odd observations summed apart, then added;
+  // equal to the scalar sum to round-off).
   double match_and_cost_fast(const StateFrame& x, Feature* features) const;
   // exact_hessian: with the robust loss's rho'' term (covariance); else IRLS (Newton step).
   NormalEquations equations(const StateFrame& x, const std::vector<Feature>& features, bool exact_hessian = false) const;
@@ -159,7 +160,7 @@ class Registration {
     NormalEquations with_prior;   // prior + terms 0..n-1 (what update() and covariance() use)
     NormalEquations terms;        // terms 0..n-1 alone (what the bounded form's covariance uses)
     TermSums sums;                // without a robust loss: the running sums both are made from
-    TermSums nominal;             // ... the part of them summed in the nominal frame (fast_)
+    LaneSums nominal;             // ... the part of them summed in the nominal frame (fast_), by lane
   };
   const EquationCache& cached_equations(bool exact_hessian) const;
   void reset_cache(bool exact) const;   // empty sums at rho_ (prior only)

@@ -6,6 +6,7 @@
 #include <memory>
 #include <random>
 
+#include "registration/pair_kernel.hpp"
 #include "registration/registration.hpp"
 #include "registration/term_kernel.hpp"
 #include "tests/registration/synthetic_contact.hpp"
@@ -80,7 +81,8 @@ BENCHMARK(BM_UpdateMoving)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(b
 // isotropic S^-1 shortcut: the benchmark's S is 0.01 I), arg 2 the closed form in its general
 // S^-1 form (what arg 1 was before the shortcut), arg 3 the estimator's pass kernel now
 // (add_exact_terms_iso: the closed form in the nominal frame from the query points, packed sums,
-// turned to the table frame once; the query points are made outside the timed loop).
+// turned to the table frame once; the query points are made outside the timed loop), arg 4 the
+// same two observations per SSE2 register (add_exact_terms_iso_pairs, pair_kernel.hpp).
 void BM_ObservationTerms(benchmark::State& state) {
   Registration reg = make(size_t(state.range(0)));
   reg.solve();
@@ -91,12 +93,19 @@ void BM_ObservationTerms(benchmark::State& state) {
   const StateFrame x(reg.rho() + Vec4(0.01, 0.01, 0.0001, 0.01));
   const int kind = int(state.range(1));
   const bool fast = kind >= 1;
-  state.SetLabel(kind == 3 ? "nominal_pass" : kind == 2 ? "term_kernel_general" : fast ? "term_kernel" : "reference");
+  state.SetLabel(kind == 4 ? "pair_pass" : kind == 3 ? "nominal_pass" : kind == 2 ? "term_kernel_general" : fast ? "term_kernel" : "reference");
   std::vector<Vec2> q;
   for (const Observation& o : obs) q.push_back(query_point(o, x, c.tool, c.contact_model));
   for (auto _ : state) {
     NormalEquations ne;
-    if (kind == 3) {
+    if (kind == 4) {
+      LaneSums lanes;
+      TermSums nominal, table;
+      add_exact_terms_iso_pairs(obs.data(), q.data(), f.data(), obs.size(), 0, x, c.tool, S_inv, &lanes, &table);
+      lanes.add_to(&nominal);
+      add_table_frame(nominal, x.R, &table);
+      table.add_to(&ne);
+    } else if (kind == 3) {
       TermSums nominal, table;
       add_exact_terms_iso(obs.data(), q.data(), f.data(), obs.size(), x, c.tool, S_inv, &nominal, &table);
       add_table_frame(nominal, x.R, &table);
@@ -123,7 +132,7 @@ void BM_ObservationTerms(benchmark::State& state) {
   state.counters["per_obs"] = benchmark::Counter(double(obs.size()), benchmark::Counter::kIsIterationInvariantRate |
                                                                      benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Args({1000, 2})->Args({1000, 3})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ObservationTerms)->Args({1000, 0})->Args({1000, 1})->Args({1000, 2})->Args({1000, 3})->Args({1000, 4})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace sram
