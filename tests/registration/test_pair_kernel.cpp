@@ -53,15 +53,17 @@ struct Sample {
   std::vector<Vec2> q;
 };
 
-// n observations; case (i / run) % 4 for observation i (runs of one kind, so most pairs share a
-// kind and some do not); degenerate ones (the tool centre on the feature point) at `degenerate`.
-Sample sample(const StateFrame& x, int n, int run, const std::vector<int>& degenerate, unsigned seed) {
+// n observations; case (first_case + i / run) % 4 for observation i (runs of one kind, so most
+// pairs share a kind and some do not; run >= n: one case only); degenerate ones (the tool centre
+// on the feature point) at `degenerate`.
+Sample sample(const StateFrame& x, int n, int run, const std::vector<int>& degenerate, unsigned seed,
+              int first_case = 0) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   const std::vector<Case> all = cases();
   Sample s;
   for (int i = 0; i < n; ++i) {
-    const Case& c = all[size_t(i / run) % all.size()];
+    const Case& c = all[size_t(first_case + i / run) % all.size()];
     const double phi = M_PI * U(rng);
     const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
     Observation o;
@@ -142,61 +144,67 @@ TEST(PairKernel, PassEqualsTheScalarPass) {
   const StateFrame x(kState);
   const Mat2 S_inv = Mat2::Identity() * kW;
   const int n = 301;
-  const Sample s = sample(x, n, 5, {101, 150, 151, 202}, 43u);
-  std::vector<double> defl;
-  for (const Observation& o : s.obs) defl.push_back(tool().deflection_mm(o.force_N));
+  // Mixed kinds in runs of 5, then one kind alone (a line's large entries would hide a change of
+  // order in a circle's sums): circles outside, circles inside, vertices.
+  for (int first_case : {-1, 1, 2, 3}) {
+    SCOPED_TRACE("case " + std::to_string(first_case));
+    const Sample s = first_case < 0 ? sample(x, n, 5, {101, 150, 151, 202}, 43u)
+                                    : sample(x, n, n, {101, 150, 151, 202}, 47u + unsigned(first_case), first_case);
+    std::vector<double> defl;
+    for (const Observation& o : s.obs) defl.push_back(tool().deflection_mm(o.force_N));
 
-  LaneSums lanes;
-  TermSums table;
-  add_exact_terms_iso_pairs(s.obs.data(), s.q.data(), s.features.data(), n, 0, x, tool(), S_inv, &lanes, &table,
-                            defl.data());
-  TermSums scalar_nominal, scalar_table;
-  add_exact_terms_iso(s.obs.data(), s.q.data(), s.features.data(), n, x, tool(), S_inv, &scalar_nominal,
-                      &scalar_table, defl.data());
-  EXPECT_NE(table.cost, 0.0);  // the degenerate points went to the reference
-  expect_bitwise(table, scalar_table);
+    LaneSums lanes;
+    TermSums table;
+    add_exact_terms_iso_pairs(s.obs.data(), s.q.data(), s.features.data(), n, 0, x, tool(), S_inv, &lanes, &table,
+                              defl.data());
+    TermSums scalar_nominal, scalar_table;
+    add_exact_terms_iso(s.obs.data(), s.q.data(), s.features.data(), n, x, tool(), S_inv, &scalar_nominal,
+                        &scalar_table, defl.data());
+    EXPECT_NE(table.cost, 0.0);  // the degenerate points went to the reference
+    expect_bitwise(table, scalar_table);
 
-  for (int k = 0; k < 2; ++k) {
-    SCOPED_TRACE("lane " + std::to_string(k));
-    Sample part;
-    for (int i = k; i < n; i += 2) {
-      part.obs.push_back(s.obs[size_t(i)]);
-      part.features.push_back(s.features[size_t(i)]);
-      part.q.push_back(s.q[size_t(i)]);
+    for (int k = 0; k < 2; ++k) {
+      SCOPED_TRACE("lane " + std::to_string(k));
+      Sample part;
+      for (int i = k; i < n; i += 2) {
+        part.obs.push_back(s.obs[size_t(i)]);
+        part.features.push_back(s.features[size_t(i)]);
+        part.q.push_back(s.q[size_t(i)]);
+      }
+      TermSums nominal, ignored;
+      add_exact_terms_iso(part.obs.data(), part.q.data(), part.features.data(), part.obs.size(), x, tool(), S_inv,
+                          &nominal, &ignored);
+      expect_bitwise(lanes.lane[k], nominal);
     }
-    TermSums nominal, ignored;
-    add_exact_terms_iso(part.obs.data(), part.q.data(), part.features.data(), part.obs.size(), x, tool(), S_inv,
-                        &nominal, &ignored);
-    expect_bitwise(lanes.lane[k], nominal);
-  }
 
-  TermSums added;
-  lanes.add_to(&added);
-  const auto near = [](double a, double b, double scale) { EXPECT_NEAR(a, b, 1e-13 * scale); };
-  near(added.cost, scalar_nominal.cost, std::abs(scalar_nominal.cost));
-  double big = 0.0;
-  for (int i = 0; i < 4; ++i)
-    for (int j = i; j < 4; ++j) big = std::max(big, std::abs(scalar_nominal.information[i][j]));
-  for (int i = 0; i < 4; ++i) {
-    near(added.gradient[i], scalar_nominal.gradient[i], big);
-    near(added.by_compliance[i], scalar_nominal.by_compliance[i], big);
-    for (int j = i; j < 4; ++j) {
-      near(added.information[i][j], scalar_nominal.information[i][j], big);
-      near(added.extra[i][j], scalar_nominal.extra[i][j], big);
+    TermSums added;
+    lanes.add_to(&added);
+    const auto near = [](double a, double b, double scale) { EXPECT_NEAR(a, b, 1e-13 * scale); };
+    near(added.cost, scalar_nominal.cost, std::abs(scalar_nominal.cost));
+    double big = 0.0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i; j < 4; ++j) big = std::max(big, std::abs(scalar_nominal.information[i][j]));
+    for (int i = 0; i < 4; ++i) {
+      near(added.gradient[i], scalar_nominal.gradient[i], big);
+      near(added.by_compliance[i], scalar_nominal.by_compliance[i], big);
+      for (int j = i; j < 4; ++j) {
+        near(added.information[i][j], scalar_nominal.information[i][j], big);
+        near(added.extra[i][j], scalar_nominal.extra[i][j], big);
+      }
     }
-  }
 
-  for (size_t split : {size_t(120), size_t(151), size_t(1)}) {  // resumed as the estimator does
-    SCOPED_TRACE("split " + std::to_string(split));
-    LaneSums resumed;
-    TermSums resumed_table;
-    add_exact_terms_iso_pairs(s.obs.data(), s.q.data(), s.features.data(), split, 0, x, tool(), S_inv, &resumed,
-                              &resumed_table, defl.data());
-    add_exact_terms_iso_pairs(s.obs.data() + split, s.q.data() + split, s.features.data() + split, n - split, split,
-                              x, tool(), S_inv, &resumed, &resumed_table, defl.data() + split);
-    expect_bitwise(resumed.lane[0], lanes.lane[0]);
-    expect_bitwise(resumed.lane[1], lanes.lane[1]);
-    expect_bitwise(resumed_table, table);
+    for (size_t split : {size_t(120), size_t(151), size_t(1)}) {  // resumed as the estimator does
+      SCOPED_TRACE("split " + std::to_string(split));
+      LaneSums resumed;
+      TermSums resumed_table;
+      add_exact_terms_iso_pairs(s.obs.data(), s.q.data(), s.features.data(), split, 0, x, tool(), S_inv, &resumed,
+                                &resumed_table, defl.data());
+      add_exact_terms_iso_pairs(s.obs.data() + split, s.q.data() + split, s.features.data() + split, n - split, split,
+                                x, tool(), S_inv, &resumed, &resumed_table, defl.data() + split);
+      expect_bitwise(resumed.lane[0], lanes.lane[0]);
+      expect_bitwise(resumed.lane[1], lanes.lane[1]);
+      expect_bitwise(resumed_table, table);
+    }
   }
 }
 
