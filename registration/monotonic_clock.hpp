@@ -15,4 +15,16 @@ inline int64_t monotonic_ns() {
   return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
+/// Sleeps until the absolute time deadline_ns on that clock (POSIX clock_nanosleep, TIMER_ABSTIME;
+/// returns at once if it has passed). The cell's threads wake on a fixed grid, not "a period after
+/// the last wake-up", so lateness does not accumulate.
+inline void sleep_until_ns(int64_t deadline_ns) {
+  if (deadline_ns <= 0) return;
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1000000000LL);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1000000000LL);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+  }  // EINTR: sleep again to the same deadline
+}
+
 }  // namespace sram

@@ -14,7 +14,7 @@
 #include "app/sim/vision_seed.hpp"
 #include "app/web/geometry_json.hpp"
 #include "app/web/recipe.hpp"
-#include "control/runtime/clock.hpp"
+#include "registration/monotonic_clock.hpp"
 #include "registration/error.hpp"
 #include "vision/locate.hpp"
 

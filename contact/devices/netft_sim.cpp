@@ -1,14 +1,13 @@
 #include "contact/devices/netft_sim.hpp"   // Eigen before httplib (resolv.h's _res macro)
 
 #include <httplib.h>
-#include <time.h>
 
 #include <chrono>
 #include <cmath>
 
 #include "contact/devices/netft_xml.hpp"
 #include "contact/devices/thread_priority.hpp"
-#include "registration/monotonic_clock.hpp"
+#include "registration/fixed_rate_ticker.hpp"
 
 namespace sram {
 namespace {
@@ -110,38 +109,26 @@ void NetFtSim::handle_request(const uint8_t* data, long n, const sockaddr_in& fr
 
 void NetFtSim::run() {
   const int64_t period_ns = static_cast<int64_t>(std::llround(1e9 / config_.rate_hz));
-  int64_t next = monotonic_ns();
+  FixedRateTicker ticker(period_ns);
   uint8_t buf[256];
   std::array<uint8_t, rdt::kRecordSize> previous{};
   bool have_previous = false;
-  std::array<int32_t, 6> raw = raw_counts(next);
+  std::array<int32_t, 6> raw = raw_counts(monotonic_ns());
   while (!stop_.load()) {
-    // Wait for a request or the next tick, whichever comes first (sub-ms: ppoll).
-    int64_t wait = next - monotonic_ns();
-    if (wait > 0) {
+    // Serve requests until the next tick (registration/fixed_rate_ticker.hpp).
+    if (ticker.remaining_ns() > 0) {
       sockaddr_in from{};
-      long n = socket_.receive(buf, sizeof buf, static_cast<int>(std::min<int64_t>(wait / 1000000, 20)), &from);
+      long n = socket_.receive(buf, sizeof buf, ticker.receive_timeout_ms(), &from);
       if (n != 0) {
         handle_request(buf, n, from, raw);
         continue;
       }
-      if (next - monotonic_ns() > 0) {
-        timespec ts{0, static_cast<long>(std::max<int64_t>(0, next - monotonic_ns()))};
-        if (ts.tv_nsec < 1000000) nanosleep(&ts, nullptr);
-        if (next - monotonic_ns() > 0) continue;
-      }
+      if (!ticker.wait_rest()) continue;
     }
-    int64_t t = next;
-    next += period_ns;
-    if (monotonic_ns() - next > 100 * period_ns) next = monotonic_ns();  // after a long stall, do not burst
+    const int64_t t = ticker.take();  // after a long stall the grid restarts: no burst
     raw = raw_counts(t);
     if (!streaming_.load() || silent_.load()) continue;
-    auto take = [&](NetFtFault f) {
-      auto& p = pending_[static_cast<int>(f)];
-      int v = p.load();
-      while (v > 0 && !p.compare_exchange_weak(v, v - 1)) {}
-      return v > 0;
-    };
+    auto take = [&](NetFtFault f) { return take_one(pending_[static_cast<int>(f)]); };
     rdt::Record r;
     if (take(NetFtFault::kGap)) ++rdt_seq_;
     r.rdt_sequence = ++rdt_seq_;

@@ -2,11 +2,10 @@
 
 #include "contact/devices/thread_priority.hpp"
 
-#include <time.h>
 
 #include <cmath>
 
-#include "registration/monotonic_clock.hpp"
+#include "registration/fixed_rate_ticker.hpp"
 
 namespace sram {
 EgmSim::EgmSim(EgmSimConfig config) : config_(std::move(config)), rng_(config_.noise_seed) {
@@ -58,20 +57,14 @@ void EgmSim::run() {
   const int64_t period_ns = static_cast<int64_t>(std::llround(config_.cycle_ms * 1e6));
   const double alpha = 1.0 - std::exp(-1.0 / config_.lag_cycles);
   std::normal_distribution<double> noise(0.0, config_.feedback_noise_mm > 0 ? config_.feedback_noise_mm : 1.0);
-  int64_t next = monotonic_ns();
+  FixedRateTicker ticker(period_ns);
   uint32_t seq = 0;
   std::string previous;
   uint8_t buf[2048];
-  auto take = [&](EgmFault f) {
-    auto& p = pending_[static_cast<int>(f)];
-    int v = p.load();
-    while (v > 0 && !p.compare_exchange_weak(v, v - 1)) {}
-    return v > 0;
-  };
+  auto take = [&](EgmFault f) { return take_one(pending_[static_cast<int>(f)]); };
   while (!stop_.load()) {
-    int64_t wait = next - monotonic_ns();
-    if (wait > 0) {
-      long n = socket_.receive(buf, sizeof buf, static_cast<int>(std::min<int64_t>(wait / 1000000, 20)));
+    if (ticker.remaining_ns() > 0) {
+      long n = socket_.receive(buf, sizeof buf, ticker.receive_timeout_ms());
       if (n != 0) {
         egm::SensorMessage s;
         if (n > 0 && n <= static_cast<long>(sizeof buf) && egm::decode_sensor(buf, static_cast<size_t>(n), s)) {
@@ -83,15 +76,9 @@ void EgmSim::run() {
         }
         continue;
       }
-      if (next - monotonic_ns() > 0) {
-        timespec ts{0, static_cast<long>(std::max<int64_t>(0, next - monotonic_ns()))};
-        if (ts.tv_nsec < 1000000) nanosleep(&ts, nullptr);
-        if (next - monotonic_ns() > 0) continue;
-      }
+      if (!ticker.wait_rest()) continue;
     }
-    int64_t t = next;
-    next += period_ns;
-    if (monotonic_ns() - next > 100 * period_ns) next = monotonic_ns();
+    const int64_t t = ticker.take();
     egm::RobotMessage m;
     {
       std::lock_guard<std::mutex> lock(mutex_);

@@ -9,7 +9,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "control/runtime/clock.hpp"
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
 

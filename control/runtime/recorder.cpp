@@ -1,6 +1,6 @@
 #include "control/runtime/recorder.hpp"
 
-#include "control/runtime/clock.hpp"
+#include "registration/monotonic_clock.hpp"
 
 namespace sram {
 

@@ -12,7 +12,7 @@
 #include "app/web/auth.hpp"
 #include "app/web/runtime_cell.hpp"
 #include "app/web/store.hpp"
-#include "control/runtime/clock.hpp"
+#include "registration/monotonic_clock.hpp"
 #include "app/web/web_server.hpp"
 
 #include <httplib.h>  // last: its <resolv.h> defines `_res`, which breaks Eigen
