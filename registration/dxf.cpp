@@ -15,10 +15,15 @@ namespace {
 constexpr double kChordErrorMm = 1e-3;   // ELLIPSE and SPLINE polylines
 constexpr double kZeroLengthMm = 1e-9;   // shorter entities are dropped with a warning
 // A few bytes of ELLIPSE or SPLINE can ask for any number of chords: a 1 um chord error on a
-// curve 120 m across is 58 000 of them (fuzzing found it), on 1e9 mm two million. A circle of
-// radius R needs pi sqrt(R / (2 e)) chords, so 50 000 covers R up to 500 m; a drawing's pieces,
-// about 150 bytes each with their layer and type, are capped at 150 MB.
-constexpr size_t kMaxChordsPerCurve = 50000;
+// curve 120 m across is 58 000 of them (fuzzing found it twice), on 1e9 mm two million. No part on
+// a finishing table is 10 m across, so a longer curve is refused (its units are wrong). A circle of
+// radius R needs pi sqrt(R / (2 e)) chords, 5 000 at R = 5 m, so 20 000 per curve leaves room for
+// wiggly splines, and 100 000 for all curves of a drawing bounds what a few bytes can cost (58 000
+// chords took 0.2 CPU-s, 2.3 under ASan). Lines and arcs cost one piece per entity: a drawing's
+// pieces, about 150 bytes each with their layer and type, are capped at 150 MB.
+constexpr double kMaxCurveSpanMm = 10000.0;
+constexpr size_t kMaxChordsPerCurve = 20000;
+constexpr size_t kMaxCurveChords = 100000;
 constexpr size_t kMaxPieces = 1000000;
 
 struct Pair {
@@ -214,6 +219,14 @@ class Reader {
   // and quarter points of every piece, after an initial uniform split into n0 pieces).
   void curve(const Entity& e, const std::function<Vec2(double)>& f, double t0, double t1, int n0, bool closed) {
     std::vector<Vec2> pts{f(t0)};
+    Vec2 lo = pts.front(), hi = pts.front();
+    auto refuse_if_too_large = [&](const Vec2& q) {
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+      if (!((hi - lo).maxCoeff() <= kMaxCurveSpanMm))  // also NaN
+        throw InputError(located(name_, e.line, e.type + " is more than 10 m across, larger than any part on a table (units? $INSUNITS)"));
+    };
+    for (int k = 1; k <= n0; ++k) refuse_if_too_large(f(t0 + (t1 - t0) * k / n0));
     std::function<void(double, double, const Vec2&, const Vec2&, int)> split =
         [&](double ta, double tb, const Vec2& pa, const Vec2& pb, int depth) {
           const Vec2 pm = f(0.5 * (ta + tb));
@@ -233,8 +246,12 @@ class Reader {
             // At most 40 calls (the depth) come between two leaves, so this bounds the work too.
             if (pts.size() > kMaxChordsPerCurve)
               throw InputError(located(name_, e.line, e.type + " needs more than " + std::to_string(kMaxChordsPerCurve) +
-                                                          " chords for a 0.001 mm chord error: a curve hundreds of metres"
-                                                          " across (units? $INSUNITS)"));
+                                                          " chords for a 0.001 mm chord error"));
+            if (++curve_chords_ > kMaxCurveChords)
+              throw InputError(located(name_, e.line, "the drawing's ELLIPSEs and SPLINEs need more than " +
+                                                          std::to_string(kMaxCurveChords) +
+                                                          " chords for a 0.001 mm chord error; not a part drawing?"));
+            refuse_if_too_large(pb);
             pts.push_back(pb);
           }
         };
@@ -395,6 +412,7 @@ class Reader {
  private:
   const std::string& name_;
   DxfDrawing& out_;
+  size_t curve_chords_ = 0;  // of every ELLIPSE and SPLINE so far
 };
 
 double mm_per_unit(int insunits, const std::string& name, int line) {

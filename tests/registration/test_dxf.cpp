@@ -186,15 +186,35 @@ TEST(Dxf, ZeroLengthDroppedWithWarningAndTextIgnored) {
 // 28 000 at R = 160 m is accepted, 70 000 at R = 1 km refused, naming the entity's line.
 TEST(Dxf, CurveChordCountIsBounded) {
   auto circle_ellipse = [](double r) {
-    return dxf({"  0", "ELLIPSE", " 10", "0", " 20", "0", " 11", num(r), " 21", "0", " 40", "1", " 41", "0",
-                " 42", num(2 * M_PI)});
+    return std::vector<std::string>{"  0", "ELLIPSE", " 10", "0", " 20", "0", " 11", num(r), " 21", "0",
+                                    " 40", "1", " 41", "0", " 42", num(2 * M_PI)};
   };
-  const DxfDrawing big = parse_dxf(circle_ellipse(1.6e5), "t.dxf");
-  const double expected = M_PI * std::sqrt(1.6e5 / 2e-3);
+  // A circle of radius R needs about pi sqrt(R / (2 e)) chords for chord error e = 0.001 mm.
+  const DxfDrawing big = parse_dxf(dxf(circle_ellipse(4.9e3)), "t.dxf");
+  const double expected = M_PI * std::sqrt(4.9e3 / 2e-3);
   EXPECT_GT(big.primitives.size(), 0.5 * expected);
   EXPECT_LT(big.primitives.size(), 2.0 * expected);
-  const std::string e = error_of(circle_ellipse(1e6));
-  EXPECT_NE(e.find("t.dxf:5: ELLIPSE needs more than 50000 chords"), std::string::npos) << e;
+  // 12 m across: no part on a table; the units are wrong.
+  std::string e = error_of(dxf(circle_ellipse(6e3)));
+  EXPECT_NE(e.find("t.dxf:5: ELLIPSE is more than 10 m across"), std::string::npos) << e;
+  e = error_of(dxf(circle_ellipse(1e6)));
+  EXPECT_NE(e.find("t.dxf:5: ELLIPSE is more than 10 m across"), std::string::npos) << e;
+  // 21 such circles (each 4 900-9 800 chords) are more than the drawing's 100 000 curve chords; the
+  // error names the curve at which the budget ran out.
+  std::vector<std::string> many;
+  for (int k = 0; k < 21; ++k) {
+    std::vector<std::string> c = circle_ellipse(4.9e3);
+    many.insert(many.end(), c.begin(), c.end());
+  }
+  e = error_of(dxf(many));
+  EXPECT_NE(e.find("ELLIPSEs and SPLINEs need more than 100000 chords"), std::string::npos) << e;
+  const size_t out_of_budget = 100000 / big.primitives.size();  // the index of the curve that ran out
+  EXPECT_NE(e.find("t.dxf:" + std::to_string(5 + 16 * out_of_budget) + ":"), std::string::npos) << e;
+  // A rational spline whose weights change sign passes through infinity: refused, not flattened.
+  e = error_of(dxf({"  0", "SPLINE", " 71", "2", " 40", "0", " 40", "0", " 40", "0", " 40", "1", " 40", "1",
+                    " 40", "1", " 41", "1", " 41", "-1", " 41", "1", " 10", "0", " 20", "0", " 10", "10",
+                    " 20", "10", " 10", "20", " 20", "0"}));
+  EXPECT_NE(e.find("t.dxf:5: SPLINE is more than 10 m across"), std::string::npos) << e;
 }
 
 TEST(Dxf, BrokenInputNamesTheLine) {
