@@ -6,6 +6,9 @@
 #   tests/fuzz/run.sh SECONDS [TARGET...]        e.g. tests/fuzz/run.sh 15   or   run.sh 600 dxf
 #   SRAM_FUZZ_RUNS=1000000 tests/fuzz/run.sh 3600 dxf   stops after that many executions
 #   SRAM_FUZZ_MAX_LEN (default 8192): largest generated input, bytes (seeds are longer)
+#   SRAM_FUZZ_TIMEOUT_S (default 60): one input running longer (wall clock) is a hang. The costliest
+#   input the readers accept, a 944-byte DXF whose curves use the 100 000-chord budget, takes
+#   0.4 CPU-s in release and 5.9 under this build, 29 s of wall time at load 10 on 2 cores.
 #
 # Each target starts from its seeds (tests/fuzz/corpus/<target>/, read-only) and a working corpus
 # build-fuzz/corpus/<target>/ that keeps what earlier runs found. A finding is written to
@@ -62,7 +65,7 @@ for t in "${targets[@]}"; do
   [ "$t" = dxf ] && [ -d "$root/../shared/data/dxf" ] && seeds+=("$root/../shared/data/dxf")
   start=$(date +%s%N)
   { time "$exe" -max_total_time="$seconds" "${runs[@]}" -max_len="${SRAM_FUZZ_MAX_LEN:-8192}" -rss_limit_mb=2048 \
-    -malloc_limit_mb=2048 -timeout=10 \
+    -malloc_limit_mb=2048 -timeout="${SRAM_FUZZ_TIMEOUT_S:-60}" \
     -print_final_stats=1 -artifact_prefix="$art/" "$work" "${seeds[@]}" >"$log" 2>&1; } 2>"$log.cpu"
   rc=$?
   ms=$((($(date +%s%N) - start) / 1000000))
