@@ -44,37 +44,8 @@ namespace {
 struct Fitted {
   FitResult fit;
   double score = 0;
+  bool passes = false;  // the fit passes the quality test
 };
-
-// Every coarse candidate refined (or screened first: LocateOptions::screen_candidates); sorted
-// best first by score (inlier fraction within tol).
-std::vector<Fitted> fit_candidates(const PartIndex& index, const std::vector<Eigen::Vector3d>& starts,
-                                   const EdgeSet& edges, const LocateOptions& o, double gsd) {
-  std::vector<Fitted> fits;
-  if (o.screen_candidates && o.fit.coarse_first && starts.size() > 1 &&
-      edges.top.size() >= static_cast<size_t>(o.fit.coarse_min_points)) {
-    // The coarse fit fit_pose starts with, for every start; only those near the best coarse
-    // score go on to the fit on all points (from the coarse pose, as fit_pose itself would).
-    LocateOptions c = o;
-    c.screen_candidates = false;
-    FitOptions fine = o.fit;
-    fine.coarse_first = false;
-    const std::vector<Fitted> coarse = fit_candidates(index, starts, every_nth(edges, o.fit.coarse_every), c, gsd);
-    for (const Fitted& f : coarse)
-      if (f.score >= coarse[0].score - o.refine_margin) fits.push_back({fit_pose(index, edges, f.fit.pose, fine), 0});
-  } else {
-    for (const Eigen::Vector3d& start : starts) fits.push_back({fit_pose(index, edges, start, o.fit), 0});
-  }
-  double sigma_best = 1e300;
-  for (const auto& f : fits) sigma_best = std::min(sigma_best, f.fit.sigma_mm);
-  // The tolerance for "on the outline" comes from the best fit's noise, floored at 0.3 px.
-  const double tol = std::max(3.0 * sigma_best, 0.3 * gsd);
-  for (auto& f : fits) f.score = inlier_fraction(f.fit.residual_mm, tol);
-  std::sort(fits.begin(), fits.end(), [](const Fitted& a, const Fitted& b) {
-    return a.score != b.score ? a.score > b.score : a.fit.rms_mm < b.fit.rms_mm;
-  });
-  return fits;
-}
 
 // "" when the fit passes the quality test, else the reason.
 std::string quality_failure(const FitResult& f, const LocateOptions& o, double gsd, double radius_mm) {
@@ -98,6 +69,44 @@ std::string quality_failure(const FitResult& f, const LocateOptions& o, double g
            " mm at its rim, more than " + fmt(o.max_sigma_px) +
            " px): not this part's outline, or the camera's height or the part's thickness is wrong";
   return "";
+}
+
+
+// Every coarse candidate refined (or screened first: LocateOptions::screen_candidates); sorted
+// best first by score (inlier fraction within tol).
+std::vector<Fitted> fit_candidates(const PartIndex& index, const std::vector<Eigen::Vector3d>& starts,
+                                   const EdgeSet& edges, const LocateOptions& o, double gsd) {
+  std::vector<Fitted> fits;
+  if (o.screen_candidates && o.fit.coarse_first && starts.size() > 1 &&
+      edges.top.size() >= static_cast<size_t>(o.fit.coarse_min_points)) {
+    // The coarse fit fit_pose starts with, for every start; only those near the best coarse
+    // score go on to the fit on all points (from the coarse pose, as fit_pose itself would).
+    LocateOptions c = o;
+    c.screen_candidates = false;
+    FitOptions fine = o.fit;
+    fine.coarse_first = false;
+    const std::vector<Fitted> coarse = fit_candidates(index, starts, every_nth(edges, o.fit.coarse_every), c, gsd);
+    for (const Fitted& f : coarse)
+      if (f.score >= coarse[0].score - o.refine_margin) fits.push_back({fit_pose(index, edges, f.fit.pose, fine), 0, false});
+  } else {
+    for (const Eigen::Vector3d& start : starts) fits.push_back({fit_pose(index, edges, start, o.fit), 0, false});
+  }
+  // A fit that passes the quality test ranks before every one that fails it: a degenerate fit
+  // to a stretch of the outline (coverage 0.24 at the sigma floor, seed 6023) would otherwise
+  // both set the tolerance and outscore the fit of the whole outline.
+  for (auto& f : fits) f.passes = quality_failure(f.fit, o, gsd, index.radius_mm).empty();
+  const bool any_passes = std::any_of(fits.begin(), fits.end(), [](const Fitted& f) { return f.passes; });
+  double sigma_best = 1e300;
+  for (const auto& f : fits)
+    if (f.passes || !any_passes) sigma_best = std::min(sigma_best, f.fit.sigma_mm);
+  // The tolerance for "on the outline" comes from the best fit's noise, floored at 0.3 px.
+  const double tol = std::max(3.0 * sigma_best, 0.3 * gsd);
+  for (auto& f : fits) f.score = inlier_fraction(f.fit.residual_mm, tol);
+  std::sort(fits.begin(), fits.end(), [](const Fitted& a, const Fitted& b) {
+    if (a.passes != b.passes) return a.passes;
+    return a.score != b.score ? a.score > b.score : a.fit.rms_mm < b.fit.rms_mm;
+  });
+  return fits;
 }
 
 }  // namespace
@@ -143,6 +152,10 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   std::vector<AreaMoments> whole_m;
   std::vector<size_t> merged_regions;  // indices in seg.regions, found at radius 0
   double largest = 0, opening = 0;
+  // Pieces of a split that came near the part's area but not within the tolerance (with part of
+  // the clutter still on, or part of the part given to the clutter): their centroids are starts
+  // far nearer the part than the merged region's (|area ratio - 1|, moments).
+  std::vector<std::pair<double, AreaMoments>> near_pieces;
   bool cut = false;
   for (const double radius : {0.0, 3.0, 5.0, 8.0, 12.0, 17.0}) {
     if (radius > 0) {
@@ -178,6 +191,8 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
         whole_m.push_back(m);
       } else if (ratio > 1.0 && ratio < 4.0 && radius == 0) {
         merged_regions.push_back(i);
+      } else if (radius > 0 && ratio > 0.6 && ratio < 1.6) {
+        near_pieces.push_back({std::abs(ratio - 1.0), m});
       }
     }
     opening = radius;
@@ -203,12 +218,22 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   if (whole.size() > 1)
     throw InputError("image: " + std::to_string(whole.size()) + " part-sized objects in view; expected one");
   const Region& region = *chosen;
-  auto starts_for = [&](const AreaMoments& drawn) {
+  std::sort(near_pieces.begin(), near_pieces.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (near_pieces.size() > 2) near_pieces.resize(2);
+  auto starts_for = [&](const AreaMoments& drawn, bool ring) {
     std::vector<Eigen::Vector3d> s = coarse_candidates(drawn, seen, o.ring);
-    for (int k = 0; touching && k < o.ring; ++k) {
-      const double th = 2 * M_PI * k / o.ring;
-      const Eigen::Vector2d at = seen.centroid - Eigen::Rotation2Dd(th) * drawn.centroid;
-      s.emplace_back(at.x(), at.y(), th);
+    auto ring_at = [&](const AreaMoments& m) {
+      for (int k = 0; ring && k < o.ring; ++k) {
+        const double th = 2 * M_PI * k / o.ring;
+        const Eigen::Vector2d at = m.centroid - Eigen::Rotation2Dd(th) * drawn.centroid;
+        s.emplace_back(at.x(), at.y(), th);
+      }
+    };
+    ring_at(seen);
+    // Clutter touching and never split off: also from the pieces of the splits that came near.
+    for (size_t k = 0; touching && k < near_pieces.size(); ++k) {
+      for (const Eigen::Vector3d& c : coarse_candidates(drawn, near_pieces[k].second, o.ring)) s.push_back(c);
+      ring_at(near_pieces[k].second);
     }
     return s;
   };
@@ -223,6 +248,15 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   if (t > 0) edges.foot = intersect_plane(rays, cam.rvec, cam.tvec_mm, 0.0);
   edges.eye_xy = eye.head<2>();
   edges.silhouette = !seg.bright_part;  // dark on bright: back light, every surface of the part dark
+  if (o.band_saturation_sigmas > 0 && !ep.empty()) {
+    // The blur's sigma from the edges: a blurred step's steepest gradient is contrast /
+    // (sqrt(2 pi) sigma) (the median over the edge points, against the part-table contrast).
+    std::vector<double> g;
+    for (const auto& e : ep) g.push_back(e.strength);
+    std::nth_element(g.begin(), g.begin() + g.size() / 2, g.end());
+    const double blur_px = g[g.size() / 2] > 0 ? seg.contrast / (std::sqrt(2 * M_PI) * g[g.size() / 2]) : 0.0;
+    edges.band_saturation_mm = o.band_saturation_sigmas * blur_px * gsd;
+  }
   if (edges.top.size() < 20)
     throw InputError("image: too few edge points on the part (" + std::to_string(edges.top.size()) + ")");
   if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {
@@ -253,7 +287,54 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
 
   // Both faces: the drawing as it is, and turned over (mirrored about the part frame's x axis).
   const PartIndex index(part);
-  std::vector<Fitted> fits = fit_candidates(index, starts_for(cad), edges, o, gsd);
+  // One face's fits: from the region's principal axes (and the ring when clutter touches). When
+  // the best of them fails the quality test, from the ring of starting angles as well: clutter
+  // resting against the part but inside the area tolerance (never split off) turns the region's
+  // principal axes by up to 15 deg (seed 6028, a screw and a disc on one corner), beyond the
+  // fine fit's reach. The quality test judges the result either way.
+  auto fit_face = [&](const PartIndex& idx, const AreaMoments& drawn, const std::vector<Eigen::Vector3d>& extra) {
+    std::vector<Eigen::Vector3d> s = starts_for(drawn, touching);
+    s.insert(s.end(), extra.begin(), extra.end());
+    std::vector<Fitted> f = fit_candidates(idx, s, edges, o, gsd);
+    if (o.ring_when_refused && !touching && !quality_failure(f[0].fit, o, gsd, idx.radius_mm).empty()) {
+      s = starts_for(drawn, true);
+      s.insert(s.end(), extra.begin(), extra.end());
+      f = fit_candidates(idx, s, edges, o, gsd);
+    }
+    if (!f[0].passes) {
+      // Still none: from the best fit's own placement, its principal axes both ways round (the
+      // merged region's centroid, clutter and all, can start every fit millimetres off; a fit
+      // that found part of the outline is nearer: seed 6002, 180 deg and 9 mm off).
+      const Eigen::Matrix2d R = Eigen::Rotation2Dd(f[0].fit.pose.z()).toRotationMatrix();
+      AreaMoments at = drawn;
+      at.centroid = R * drawn.centroid + f[0].fit.pose.head<2>();
+      at.second = R * drawn.second * R.transpose();
+      std::vector<Fitted> g = fit_candidates(idx, coarse_candidates(drawn, at, o.ring), edges, o, gsd);
+      if (g[0].passes) f = std::move(g);
+    }
+    return f;
+  };
+  const Part flipped_part = mirrored(part);
+  const PartIndex mindex(flipped_part);
+  AreaMoments mcad = cad;
+  mcad.centroid.y() = -mcad.centroid.y();
+  mcad.second(0, 1) = mcad.second(1, 0) = -cad.second(0, 1);
+  // A mirror-symmetric part: the turned-over drawing's placement M covering the drawn one (at
+  // the identity); then any fit of one face maps to the other's (P -> P M, Q -> Q M^-1).
+  Eigen::Vector3d mirror_map = Eigen::Vector3d::Zero();
+  const bool mirror_part = o.try_mirrored && covering_pose(part, index, flipped_part, mindex, coarse_candidates(mcad, cad, o.ring),
+                                                           o.same_placement_mm, &mirror_map);
+  std::vector<Fitted> fits = fit_face(index, cad, {});
+  if (mirror_part && !quality_failure(fits[0].fit, o, gsd, index.radius_mm).empty()) {
+    // The drawn face fails: where the turned-over one fits (a mirror-symmetric part whose drawn
+    // fits all went astray among touching clutter: seed 6002), the drawn face again from that
+    // fit's axes. Whichever face then fits is judged below as always.
+    const std::vector<Fitted> mf = mirror_part ? fit_face(mindex, mcad, {}) : std::vector<Fitted>{};
+    if (mirror_part && quality_failure(mf[0].fit, o, gsd, mindex.radius_mm).empty()) {
+      std::vector<Fitted> again = fit_face(index, cad, {compose_poses(mf[0].fit.pose, inverse_pose(mirror_map))});
+      if (quality_failure(again[0].fit, o, gsd, index.radius_mm).empty()) fits = std::move(again);
+    }
+  }
   LocateResult res;
   res.thickness_mm = t;
   std::vector<const Fitted*> distinct;
@@ -288,12 +369,13 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   std::string failure = quality_failure(best.fit, o, gsd, index.radius_mm);
   if (!failure.empty() && touching) failure += " (the part touches other objects in view)";
   if (o.try_mirrored) {
-    const Part flipped_part = mirrored(part);
-    const PartIndex mindex(flipped_part);
-    AreaMoments mcad = cad;
-    mcad.centroid.y() = -mcad.centroid.y();
-    mcad.second(0, 1) = mcad.second(1, 0) = -cad.second(0, 1);
-    const std::vector<Fitted> mf = fit_candidates(mindex, starts_for(mcad), edges, o, gsd);
+    // Besides the region's own starts, for a mirror-symmetric part the placement covering the
+    // drawn fit (P M): found even where clutter leads the region's starts astray (seed 6023: a
+    // turned-over rectangle whose mirrored fit from the region's moments found 24% of the
+    // outline, so mirror_symmetric was missed).
+    const std::vector<Fitted> mf =
+        fit_face(mindex, mcad, mirror_part ? std::vector<Eigen::Vector3d>{compose_poses(best.fit.pose, mirror_map)}
+                                           : std::vector<Eigen::Vector3d>{});
     const FitResult& m = mf[0].fit;
     dg.mirrored_sigma_mm = m.sigma_mm;
     dg.mirrored_coverage = m.coverage;

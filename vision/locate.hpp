@@ -22,6 +22,12 @@ struct LocateOptions {
   EdgeOptions edges;
   FitOptions fit;
   int ring = 36;                 // starting angles for a part without defined principal axes
+  /// When the fits from the region's principal axes fail the quality test, fit from the ring of
+  /// starting angles too (clutter inside the area tolerance turns the axes).
+  bool ring_when_refused = true;
+  /// A lit facing wall's pull on the seen edge saturates over this many blur sigmas (the blur
+  /// estimated from the edges; EdgeSet::band_saturation_mm; 0: linear in the band's width).
+  double band_saturation_sigmas = 1.8;
   /// Two candidates are equally good when their inlier fractions differ by less than this.
   double ambiguity_margin = 0.01;
   /// Candidates (and the two faces) whose outlines coincide within this many mm are one

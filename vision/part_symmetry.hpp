@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "registration/geometry.hpp"
 #include "vision/pose_fit.hpp"
@@ -22,5 +23,18 @@ double placement_defect_mm(const Part& a, const Eigen::Vector3d& pose_a, const P
 /// placement_defect_mm both ways <= tolerance_mm.
 bool same_placement(const Part& a, const PartIndex& a_index, const Eigen::Vector3d& pose_a, const Part& b,
                     const PartIndex& b_index, const Eigen::Vector3d& pose_b, double tolerance_mm);
+
+/// The placement of `b` that covers `a` at the identity pose, if there is one: b's outline fitted
+/// (fit_pose) to a's loops sampled every 0.5 mm, from each of `starts` in turn, until a fit is
+/// the same placement within tolerance_mm. A mirror-symmetric part's mirrored() outline has one:
+/// it maps any fit of the drawn face to the turned-over face's (compose_poses) and back. false:
+/// none found (`pose_b` untouched).
+bool covering_pose(const Part& a, const PartIndex& a_index, const Part& b, const PartIndex& b_index,
+                   const std::vector<Eigen::Vector3d>& starts, double tolerance_mm, Eigen::Vector3d* pose_b);
+
+/// p then q: the pose that maps part points x to q(p(x)) (x_mm, y_mm, theta_rad).
+Eigen::Vector3d compose_poses(const Eigen::Vector3d& q, const Eigen::Vector3d& p);
+/// The inverse pose: compose_poses(p, inverse_pose(p)) is the identity.
+Eigen::Vector3d inverse_pose(const Eigen::Vector3d& p);
 
 }  // namespace sram

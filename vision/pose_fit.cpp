@@ -155,6 +155,7 @@ EdgeSet every_nth(const EdgeSet& e, int every) {
   sub.eye_xy = e.eye_xy;
   sub.silhouette = e.silhouette;
   sub.scale_sigma = e.scale_sigma;
+  sub.band_saturation_mm = e.band_saturation_mm;
   const size_t n = e.top.size();
   for (size_t i = 0; i < n; i += static_cast<size_t>(std::max(every, 1))) {
     sub.top.push_back(e.top[i]);
@@ -178,8 +179,8 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   // and the foot in the image) blurs into the edge and moves the seen edge outward by a share
   // `band` of the band's width p (the parallax along the normal); `band` is fitted with the pose.
   const bool banded = !e.silhouette && e.foot.size() == n;
-  // Unknowns: x, y, theta, offset, band, scale.
-  constexpr int kU = 6;
+  // Unknowns: x, y, theta, offset, band, scale, curvature shift.
+  constexpr int kU = 7;
   using VecU = Eigen::Matrix<double, kU, 1>;
   using MatU = Eigen::Matrix<double, kU, kU>;
   std::vector<Eigen::Matrix<double, 1, kU>> J(n);
@@ -187,7 +188,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   std::vector<double> r(n), w(n, 1.0);
   std::vector<Match> match(n);
   std::vector<char> in(n, 1);
-  double sigma = 0, offset = 0, band = 0, scale = 0;
+  double sigma = 0, offset = 0, band = 0, scale = 0, curv = 0;
   const Eigen::Vector2d c0 = part.centre;
   // The scale's prior N(0, scale_sigma^2) as a pseudo-observation weighed against the points'
   // robust sigma (without it: fixed at 0).
@@ -197,6 +198,12 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   };
   bool hard = false;  // stage 2: outliers out, Huber weights on the inliers
   std::vector<double> a(n);  // |r| for the median (reused: no allocation per iteration)
+  auto kurv = [&](const Match& m) {
+    const Primitive& pr = part.loops[m.loop].contour()[m.cp.primitive];
+    if (pr.kind != Primitive::Kind::Arc || m.cp.feature.kind != Feature::Kind::Circle) return 0.0;
+    const double k = 1.0 / std::max(pr.radius, 0.5);
+    return (pr.centre - m.cp.point).dot(m.away) > 0 ? k : -k;
+  };
   auto linearise = [&](const Eigen::Vector3d& pose) {
     // As a matrix: a Rotation2D times a vector takes a sine and a cosine every time.
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(pose.z()).toRotationMatrix();
@@ -223,13 +230,21 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * scaled(cp.point);  // table frame
       const double side = cp.normal.dot(match[i].away);
-      const double p = banded && facing(match[i]) ? std::max(0.0, (R * match[i].away).dot(e.top[i] - e.foot[i])) : 0.0;
-      // r = n . (q - R c - t) - (offset + band p) (n . away): point-to-tangent distance, the seen
-      // point fixed.
-      r[i] = nt.dot(*q - c - t) - (offset + band * p) * side;
+      const double p0 = banded && facing(match[i]) ? std::max(0.0, (R * match[i].away).dot(e.top[i] - e.foot[i])) : 0.0;
+      // The band's pull saturates once the band is wider than the blur (the seen edge then sits
+      // on the top face's own step): B tanh(p / B), linear for p << B.
+      const double p = e.band_saturation_mm > 0 ? e.band_saturation_mm * std::tanh(p0 / e.band_saturation_mm) : p0;
+      // A blurred curved edge is seen displaced towards its centre of curvature by about
+      // s^2 / (2 R) (s the blur's sigma; the half-level contour of a blurred disc shrinks, of a
+      // blurred hole grows): `curv` = s^2 / 2 is fitted, k the signed curvature along `away`
+      // (a hole's arc > 0, an outer convex arc < 0; segments and vertices 0; R >= 0.5 mm).
+      const double k = kurv(match[i]);
+      // r = n . (q - R c - t) - (offset + band p + curv k) (n . away): point-to-tangent distance,
+      // the seen point fixed.
+      r[i] = nt.dot(*q - c - t) - (offset + band * p + curv * k) * side;
       nrm[i] = nt;
       J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side, -side * p,
-          -nt.dot(R * (cp.point - c0));
+          -nt.dot(R * (cp.point - c0)), -side * k;
     }
     for (size_t i = 0; i < n; ++i) a[i] = std::abs(r[i]);
     std::nth_element(a.begin(), a.begin() + n / 2, a.end());
@@ -244,6 +259,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       MatU H = MatU::Zero();
       VecU g = VecU::Zero();
       H(4, 4) = 1e-9;  // no band (thin part, silhouette, no facing wall): band stays 0
+      H(6, 6) = 1e-9;  // no arcs: curv stays 0
       H(5, 5) = scale_prior();
       g(5) = H(5, 5) * scale;
       for (size_t i = 0; i < n; ++i) {
@@ -257,6 +273,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       offset += d(3);
       band += d(4);
       scale += d(5);
+      curv += d(6);
       res.pose.z() = wrap_pi(res.pose.z());
       if (d.head<2>().norm() < 1e-6 && std::abs(d.z()) < 1e-8) return true;
     }
@@ -294,6 +311,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   linearise(res.pose);
   MatU H = MatU::Zero();
   H(4, 4) = 1e-9;
+  H(6, 6) = 1e-9;
   H(5, 5) = scale_prior();
   double sw = 0, swr2 = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -333,6 +351,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   res.offset_mm = offset;
   res.band = band;
   res.scale = scale;
+  res.curvature_shift_mm2 = curv;
   res.sigma_mm = sigma;
   res.rms_mm = std::sqrt(swr2 / std::max(sw, 1.0));
   res.inlier_fraction = sw / n;

@@ -87,6 +87,10 @@ struct EdgeSet {
   /// of the camera's height scales them about the camera's foot, which the pose alone cannot
   /// follow): the prior of the fit's scale unknown; 0: no scale fitted.
   double scale_sigma = 0;
+  /// Width over which a lit facing wall's pull on the seen edge saturates (B in B tanh(p / B),
+  /// mm; 0: linear in the band's width p). For a half-level crossing of a blurred step next to
+  /// a darker band it is about 1.8 blur sigmas (locate: from the edges' gradient and contrast).
+  double band_saturation_mm = 0;
 };
 
 /// Every `every`-th edge point (top, foot, loop_of; not d_extrinsics): the coarse fit's points.
@@ -101,6 +105,7 @@ struct FitResult {
   double offset_mm = 0;                            // uniform outward offset of the seen edges
   double band = 0;                                 // share of a lit facing wall's band in the seen edge
   double scale = 0;                                // the outline's fitted scale - 1 (about PartIndex::centre)
+  double curvature_shift_mm2 = 0;                  // blurred arcs seen this much / R towards their centre (s^2 / 2)
   double inlier_fraction = 0;                      // of the edge points
   double coverage = 0;                             // fraction of the outline with inliers on it
   double correlation_inflation = 1;                // sandwich / white-noise variance (mean over x, y, theta)

@@ -1,0 +1,166 @@
+// The edge models and fallbacks added for the field check (issue 13, third round): the blurred
+// arcs' shift towards their centre of curvature, the lit wall band's saturation, the
+// mirror map of a mirror-symmetric part, and development scenes that were refused or scored
+// wrong before (seeds 6002, 6023, 6028 of SRAM_FIELD_SEED=6000).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstdlib>
+
+#include "field_check.hpp"
+#include "part_symmetries.hpp"
+#include "scene_parts.hpp"
+#include "vision/part_symmetry.hpp"
+#include "vision/pose_fit.hpp"
+
+namespace sram {
+namespace {
+
+using namespace testparts;
+
+// Edge points of `part` at `pose` (x, y, theta_rad), every primitive sampled every 0.3 mm, arcs
+// moved towards their centre by c / R (the half-level contour of a blurred arc: c = s^2 / 2).
+EdgeSet blurred_arcs(const Part& part, const Eigen::Vector3d& pose, double c) {
+  EdgeSet e;
+  e.eye_xy = Eigen::Vector2d(1e6, 1e6);
+  const Eigen::Rotation2Dd R(pose.z());
+  std::vector<const Loop*> loops{&part.outer};
+  for (const Loop& h : part.holes) loops.push_back(&h);
+  for (size_t l = 0; l < loops.size(); ++l)
+    for (const Primitive& p : *loops[l]) {
+      const int n = std::max(2, static_cast<int>(length(p) / 0.3));
+      for (int k = 0; k < n; ++k) {
+        Eigen::Vector2d q = point_at(p, (k + 0.5) / n);
+        if (p.kind == Primitive::Kind::Arc) q += (c / p.radius) * (p.centre - q).normalized();
+        e.top.push_back(R * q + pose.head<2>());
+        e.loop_of.push_back(static_cast<int>(l));
+      }
+    }
+  return e;
+}
+
+// The bracket (outer corners R 6, holes R 6 and R 4) with every arc seen 0.024 / R mm towards its
+// centre (a blur sigma of 0.22 mm, 1.5 px at 0.15 mm/px): the fit finds c = 0.024 mm^2 and the
+// pose, with residuals at rounding level; the arcs alone shifted is no uniform offset (the holes
+// move away from the material, the outer corners into it).
+TEST(PoseFit, BlurredArcsAreSeenTowardsTheirCentre) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(12.0, -7.0, 0.3);
+  const double c = 0.024;
+  const FitResult f = fit_pose(index, blurred_arcs(part, truth, c), truth + Eigen::Vector3d(0.1, -0.05, 0.002), FitOptions{});
+  EXPECT_NEAR(f.curvature_shift_mm2, c, 1e-5);
+  EXPECT_NEAR(f.offset_mm, 0.0, 1e-5);
+  EXPECT_NEAR(f.pose.x(), truth.x(), 1e-5);
+  EXPECT_NEAR(f.pose.y(), truth.y(), 1e-5);
+  EXPECT_NEAR(f.pose.z(), truth.z(), 1e-7);
+  EXPECT_LT(f.rms_mm, 1e-4);
+  // Without the shift the same fit finds c = 0.
+  EXPECT_NEAR(fit_pose(index, blurred_arcs(part, truth, 0.0), truth, FitOptions{}).curvature_shift_mm2, 0.0, 1e-7);
+}
+
+// A lit facing wall: the top edge seen band * B tanh(p / B) outward, p the band's width (top
+// minus foot along the outline's away normal). With EdgeSet::band_saturation_mm = B the fit
+// finds the band share and the pose; taking the pull as linear in p (B = 0) leaves a residual.
+TEST(PoseFit, LitWallBandSaturates) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+  const Eigen::Rotation2Dd R(truth.z());
+  const double band = 0.3, B = 0.4;
+  EdgeSet e;
+  e.eye_xy = Eigen::Vector2d(-150, 250);  // the camera's foot off to one side: walls facing it vary in p
+  const Eigen::Vector3d eye(e.eye_xy.x(), e.eye_xy.y(), 950.0);
+  const double t = 5.0;
+  std::vector<const Loop*> loops{&part.outer};
+  for (const Loop& h : part.holes) loops.push_back(&h);
+  for (size_t l = 0; l < loops.size(); ++l)
+    for (const Primitive& p : *loops[l]) {
+      const int n = std::max(2, static_cast<int>(length(p) / 0.3));
+      for (int k = 0; k < n; ++k) {
+        const double s = (k + 0.5) / n;
+        const Eigen::Vector2d tg = tangent_at(p, s);
+        const Eigen::Vector2d away = R * Eigen::Vector2d(tg.y(), -tg.x());
+        const Eigen::Vector2d c = R * point_at(p, s) + truth.head<2>();
+        // The ray through the top edge point met with the table: the foot's image point.
+        const Eigen::Vector3d top3(c.x(), c.y(), t);
+        const Eigen::Vector3d d = top3 - eye;
+        const Eigen::Vector2d foot = (eye - d * (eye.z() / d.z())).head<2>();
+        const bool facing = away.dot(e.eye_xy - c) > 0;
+        const double width = facing ? std::max(0.0, away.dot(c - foot)) : 0.0;
+        e.top.push_back(c + away * (band * B * std::tanh(width / B)));
+        e.foot.push_back(foot + away * (band * B * std::tanh(width / B)));
+        e.loop_of.push_back(static_cast<int>(l));
+      }
+    }
+  e.band_saturation_mm = B;
+  const FitResult f = fit_pose(index, e, truth, FitOptions{});
+  EXPECT_NEAR(f.band, band, 1e-3);
+  EXPECT_NEAR(f.pose.x(), truth.x(), 1e-4);
+  EXPECT_NEAR(f.pose.y(), truth.y(), 1e-4);
+  EXPECT_LT(f.rms_mm, 1e-4);
+  EdgeSet linear = e;
+  linear.band_saturation_mm = 0;
+  EXPECT_GT(fit_pose(index, linear, truth, FitOptions{}).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
+}
+
+// The mirror map: a mirror-symmetric part's turned-over outline has a placement covering the
+// drawn one, and composing with it maps a drawn pose to the turned-over pose covering it; an
+// asymmetric part has none.
+TEST(PartSymmetry, CoveringPoseOfTheTurnedOverOutline) {
+  const Eigen::Vector3d p(3.0, -4.0, 0.7);
+  const Eigen::Vector3d id = compose_poses(p, inverse_pose(p));
+  EXPECT_LT(id.norm(), 1e-12);
+  for (const auto& [part, symmetric] : {std::pair{dxf_part("ezdxf_forms.dxf", 20), true},
+                                        std::pair{dxf_part("d2g_fraesen_test_02_2004.dxf", 2), true},
+                                        std::pair{bracket(), false}}) {
+    const PartIndex index(part);
+    const Part turned = mirrored(part);
+    const PartIndex tindex(turned);
+    const std::vector<Eigen::Vector3d> starts = {Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, M_PI)};
+    Eigen::Vector3d M = Eigen::Vector3d::Constant(7.0);
+    const bool found = covering_pose(part, index, turned, tindex, starts, 0.01, &M);
+    EXPECT_EQ(found, symmetric);
+    if (found) {
+      const Eigen::Vector3d pose(40.0, -25.0, 1.1);
+      EXPECT_TRUE(same_placement(turned, tindex, compose_poses(pose, M), part, index, pose, 0.01));
+    } else {
+      EXPECT_EQ(M, Eigen::Vector3d::Constant(7.0));
+    }
+  }
+}
+
+// Development scenes of the held-out check (SRAM_FIELD_SEED=6000) that were refused or scored
+// wrong before this round and are located now: 6002 (the frame part with touching clutter, every
+// drawn fit 9 mm and 180 deg off; its turned-over face fitted, the mirror map gives the drawn
+// start), 6023 (a turned-over rectangle: a degenerate mirrored fit at the sigma floor outranked
+// the whole outline, mirror_symmetric was missed), 6028 (a screw and a disc on a corner inside
+// the area tolerance turned the principal axes by 15 deg; the ring of starts after the refusal).
+TEST(Field, DevelopmentScenesOnceRefusedAreLocated) {
+  const std::vector<std::pair<const char*, int>> files = {
+      {"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
+  std::vector<Part> parts;
+  std::vector<PartSymmetries> syms;
+  for (const auto& [file, index] : files) {
+    parts.push_back(dxf_part(file, index));
+    syms.push_back(part_symmetries(parts.back()));
+  }
+  const CameraModel cam = field_holdout_camera();
+  const char* before = std::getenv("SRAM_FIELD_ONLY");
+  const std::string saved = before ? before : "";
+  for (const unsigned seed : {6002u, 6023u, 6028u}) {
+    setenv("SRAM_FIELD_ONLY", std::to_string(seed).c_str(), 1);
+    FieldStats st;
+    std::mt19937 rng(2026 + 1000);  // the draws of SRAM_FIELD_SEED=6000
+    for (unsigned s = 6000; s <= seed; ++s) run_one(parts[(s - 6000) % 4], cam, rng, s, 0.2, st, false, &syms[(s - 6000) % 4], true);
+    EXPECT_EQ(st.n, 1) << seed;
+    EXPECT_EQ(st.located, 1) << seed;
+    EXPECT_EQ(st.wrong, 0) << seed;
+    EXPECT_LE(st.max_xy, 0.02) << seed;
+  }
+  if (before) setenv("SRAM_FIELD_ONLY", saved.c_str(), 1);
+  else unsetenv("SRAM_FIELD_ONLY");
+}
+
+}  // namespace
+}  // namespace sram
