@@ -1,4 +1,5 @@
-// sram locate IMAGE --part PART.dxf --camera CAMERA.yaml [--thickness MM] [--out FILE]: marker-free
+// sram locate IMAGE --part PART.dxf --camera CAMERA.yaml [--thickness MM] [--max-sigma-mm MM]
+// [--max-sigma-deg DEG] [--out FILE]: marker-free
 // pose of the part from one camera image (vision/locate.hpp), printed as JSON in mm and deg. An
 // upside-down part or a fit that fails the quality test prints the JSON with "pose": null and the
 // reason, and exits non-zero.
@@ -24,6 +25,9 @@ void add_locate_command(CLI::App& app) {
     std::string image, part, camera, out;
     int index = -1;
     double thickness = 0;
+    // The uncertainty refusal's limits (LocateOptions; 0: no limit).
+    double max_sigma_mm = LocateOptions{}.max_position_sigma_mm;
+    double max_sigma_deg = LocateOptions{}.max_angle_sigma_deg;
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("locate", "Pose of the part on the table from one camera image (no markers)");
@@ -35,6 +39,13 @@ void add_locate_command(CLI::App& app) {
   cmd->add_option("--thickness", args->thickness,
                   "Part thickness in mm: the visible top-face edge lies this far above the table (default 0)")
       ->check(at_least(0, 200));
+  cmd->add_option("--max-sigma-mm", args->max_sigma_mm,
+                  "Refuse a pose whose position 1-sigma (largest of P's xy block) exceeds this, mm (0: no limit; "
+                  "default 0.0333, a third of 0.1 mm)")
+      ->check(at_least(0, 1000));
+  cmd->add_option("--max-sigma-deg", args->max_sigma_deg,
+                  "Refuse a pose whose angle 1-sigma exceeds this, deg (0: no limit; default 0.0167, a third of 0.05 deg)")
+      ->check(at_least(0, 360));
   cmd->add_option("--out", args->out, "Write the JSON here instead of printing it");
   cmd->callback([args] {
     const CameraModel cam = read_camera_yaml(args->camera);
@@ -45,6 +56,8 @@ void add_locate_command(CLI::App& app) {
     if (image.empty()) throw InputError(located(args->image, 0, "cannot read image (missing file or not an image)"));
     LocateOptions opt;
     opt.thickness_mm = args->thickness;
+    opt.max_position_sigma_mm = args->max_sigma_mm;
+    opt.max_angle_sigma_deg = args->max_sigma_deg;
     LocateResult r;
     std::string refusal;
     auto name_file = [&](const std::string& what) {

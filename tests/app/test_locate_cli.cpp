@@ -1,0 +1,113 @@
+// `sram locate` as a user runs it on a rendered image: the uncertainty refusal's limits from the
+// command line (--max-sigma-mm, --max-sigma-deg), the JSON and the exit code.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <string>
+
+#include "app/io/camera_yaml.hpp"
+#include "app/io/part_loader.hpp"
+#include "vision/render.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSource = SRAM_SOURCE_DIR;
+
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class LocateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "sram_locate_cli_XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+    camera_ = kSource + "/data/cameras/overhead.yaml";
+    dxf_ = kSource + "/data/parts/plate_holes.dxf";
+    const sram::CameraModel cam = sram::app::read_camera_yaml(camera_);
+    const sram::Part part = sram::app::load_part(dxf_, -1);
+    image_ = (dir_ / "view.png").string();
+    ASSERT_TRUE(cv::imwrite(image_, sram::render_part(part, Eigen::Vector3d(-75.0, -45.0, 5.0), cam, sram::RenderOptions{})));
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  CliRun locate(const std::string& extra) const {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd = "'" + std::string(SRAM_BINARY) + "' locate '" + image_ + "' --part '" + dxf_ + "' --camera '" +
+                            camera_ + "' " + extra + " > '" + out.string() + "' 2> '" + err.string() + "'";
+    const int raw = std::system(cmd.c_str());
+    CliRun r;
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = slurp(out);
+    r.err = slurp(err);
+    return r;
+  }
+
+  fs::path dir_;
+  std::string camera_, dxf_, image_;
+};
+
+// The defaults locate the image; a limit below the pose's own 1-sigma refuses it (exit non-zero,
+// "pose": null, the message naming the sigma), one for the position and one for the angle; 0
+// switches a limit off; a negative limit is a one-line error naming the option.
+TEST_F(LocateCli, MaxSigmaOptionsSetTheUncertaintyRefusal) {
+  const CliRun ok = locate("");
+  ASSERT_EQ(ok.status, 0) << ok.err;
+  const nlohmann::json j = nlohmann::json::parse(ok.out);
+  ASSERT_EQ(j["status"], "ok");
+  const double sx = j["sigma"][0], sy = j["sigma"][1], sth = j["sigma"][2];
+  // The plate is symmetric under 180 deg: either placement is the answer.
+  EXPECT_LT(std::abs(std::remainder(j["pose"][2].get<double>() - 5.0, 180.0)), 0.05);
+  ASSERT_GT(sx, 0);
+  ASSERT_GT(sth, 0);
+  const double sd_xy = std::max(sx, sy);  // the limit applies to the xy block's largest eigenvalue (>= both)
+  {
+    std::ostringstream a;
+    a << "--max-sigma-mm " << 0.5 * sd_xy;
+    const CliRun r = locate(a.str());
+    EXPECT_NE(r.status, 0);
+    const nlohmann::json k = nlohmann::json::parse(r.out);
+    EXPECT_EQ(k["status"], "refused");
+    EXPECT_TRUE(k["pose"].is_null());
+    EXPECT_NE(k["message"].get<std::string>().find("does not determine the pose"), std::string::npos) << k["message"];
+    EXPECT_NE(r.err.find("1-sigma"), std::string::npos) << r.err;
+  }
+  {
+    std::ostringstream a;
+    a << "--max-sigma-mm 0 --max-sigma-deg " << 0.5 * sth;
+    const CliRun r = locate(a.str());
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "refused");
+  }
+  // Limits off, or generous: the same pose.
+  for (const char* a : {"--max-sigma-mm 0 --max-sigma-deg 0", "--max-sigma-mm 10 --max-sigma-deg 10"}) {
+    const CliRun r = locate(a);
+    EXPECT_EQ(r.status, 0) << a << ": " << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["pose"], j["pose"]) << a;
+  }
+  const CliRun bad = locate("--max-sigma-mm -1");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.err.find("--max-sigma-mm: must be between 0 and 1000, got -1"), std::string::npos) << bad.err;
+  const CliRun bad2 = locate("--max-sigma-deg nan");
+  EXPECT_NE(bad2.status, 0);
+  EXPECT_NE(bad2.err.find("--max-sigma-deg"), std::string::npos) << bad2.err;
+}
+
+}  // namespace
