@@ -292,10 +292,12 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   // resting against the part but inside the area tolerance (never split off) turns the region's
   // principal axes by up to 15 deg (seed 6028, a screw and a disc on one corner), beyond the
   // fine fit's reach. The quality test judges the result either way.
-  auto fit_face = [&](const PartIndex& idx, const AreaMoments& drawn, const std::vector<Eigen::Vector3d>& extra) {
+  auto fit_face = [&](const PartIndex& idx, const AreaMoments& drawn, const std::vector<Eigen::Vector3d>& extra,
+                      bool fallback) {
     std::vector<Eigen::Vector3d> s = starts_for(drawn, touching);
     s.insert(s.end(), extra.begin(), extra.end());
     std::vector<Fitted> f = fit_candidates(idx, s, edges, o, gsd);
+    if (!fallback) return f;
     if (o.ring_when_refused && !touching && !quality_failure(f[0].fit, o, gsd, idx.radius_mm).empty()) {
       s = starts_for(drawn, true);
       s.insert(s.end(), extra.begin(), extra.end());
@@ -320,18 +322,19 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   mcad.centroid.y() = -mcad.centroid.y();
   mcad.second(0, 1) = mcad.second(1, 0) = -cad.second(0, 1);
   // A mirror-symmetric part: the turned-over drawing's placement M covering the drawn one (at
-  // the identity); then any fit of one face maps to the other's (P -> P M, Q -> Q M^-1).
+  // the identity); then any fit of one face maps to the other's (Q -> Q M^-1). Found only when
+  // the drawn face fails (a fit per start over the whole outline: too slow for every locate).
   Eigen::Vector3d mirror_map = Eigen::Vector3d::Zero();
-  const bool mirror_part = o.try_mirrored && covering_pose(part, index, flipped_part, mindex, coarse_candidates(mcad, cad, o.ring),
-                                                           o.same_placement_mm, &mirror_map);
-  std::vector<Fitted> fits = fit_face(index, cad, {});
-  if (mirror_part && !quality_failure(fits[0].fit, o, gsd, index.radius_mm).empty()) {
+  std::vector<Fitted> fits = fit_face(index, cad, {}, true);
+  if (o.try_mirrored && !fits[0].passes &&
+      covering_pose(part, index, flipped_part, mindex, coarse_candidates(mcad, cad, o.ring), o.same_placement_mm,
+                    &mirror_map)) {
     // The drawn face fails: where the turned-over one fits (a mirror-symmetric part whose drawn
     // fits all went astray among touching clutter: seed 6002), the drawn face again from that
-    // fit's axes. Whichever face then fits is judged below as always.
-    const std::vector<Fitted> mf = mirror_part ? fit_face(mindex, mcad, {}) : std::vector<Fitted>{};
-    if (mirror_part && quality_failure(mf[0].fit, o, gsd, mindex.radius_mm).empty()) {
-      std::vector<Fitted> again = fit_face(index, cad, {compose_poses(mf[0].fit.pose, inverse_pose(mirror_map))});
+    // fit's pose mapped back. Whichever face then fits is judged below as always.
+    const std::vector<Fitted> mf = fit_face(mindex, mcad, {}, true);
+    if (quality_failure(mf[0].fit, o, gsd, mindex.radius_mm).empty()) {
+      std::vector<Fitted> again = fit_face(index, cad, {compose_poses(mf[0].fit.pose, inverse_pose(mirror_map))}, true);
       if (quality_failure(again[0].fit, o, gsd, index.radius_mm).empty()) fits = std::move(again);
     }
   }
@@ -369,13 +372,9 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   std::string failure = quality_failure(best.fit, o, gsd, index.radius_mm);
   if (!failure.empty() && touching) failure += " (the part touches other objects in view)";
   if (o.try_mirrored) {
-    // Besides the region's own starts, for a mirror-symmetric part the placement covering the
-    // drawn fit (P M): found even where clutter leads the region's starts astray (seed 6023: a
-    // turned-over rectangle whose mirrored fit from the region's moments found 24% of the
-    // outline, so mirror_symmetric was missed).
-    const std::vector<Fitted> mf =
-        fit_face(mindex, mcad, mirror_part ? std::vector<Eigen::Vector3d>{compose_poses(best.fit.pose, mirror_map)}
-                                           : std::vector<Eigen::Vector3d>{});
+    // The turned-over face's fallbacks only where the drawn face fails (an upside-down part);
+    // else its region starts decide "clearly better" and mirror_symmetric, as before.
+    const std::vector<Fitted> mf = fit_face(mindex, mcad, {}, !failure.empty());
     const FitResult& m = mf[0].fit;
     dg.mirrored_sigma_mm = m.sigma_mm;
     dg.mirrored_coverage = m.coverage;

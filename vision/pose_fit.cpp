@@ -238,7 +238,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       // s^2 / (2 R) (s the blur's sigma; the half-level contour of a blurred disc shrinks, of a
       // blurred hole grows): `curv` = s^2 / 2 is fitted, k the signed curvature along `away`
       // (a hole's arc > 0, an outer convex arc < 0; segments and vertices 0; R >= 0.5 mm).
-      const double k = kurv(match[i]);
+      const double k = o.fit_curvature ? kurv(match[i]) : 0.0;
       // r = n . (q - R c - t) - (offset + band p + curv k) (n . away): point-to-tangent distance,
       // the seen point fixed.
       r[i] = nt.dot(*q - c - t) - (offset + band * p + curv * k) * side;

@@ -65,6 +65,12 @@ struct FitOptions {
   /// Closest points from PartIndex::grid (false: every loop queried, the reference it is
   /// checked and benchmarked against; same answers).
   bool part_grid = true;
+  /// Fit the blurred arcs' shift towards their centre (FitResult::curvature_shift_mm2). Off by
+  /// default: it takes the arcs' systematic residual out of the sandwich, and on the ideal
+  /// renderer (test_locate's NEES tests) P then came out too small (mean NEES 9.8 for 3 dof)
+  /// although the error fell (max 0.0056 -> 0.0043 mm); on the realistic renderer it takes the
+  /// worst fit residuals from 1.67 to 1.12 of the edge noise. Not resolved.
+  bool fit_curvature = false;
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of

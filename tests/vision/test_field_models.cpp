@@ -48,15 +48,19 @@ TEST(PoseFit, BlurredArcsAreSeenTowardsTheirCentre) {
   const PartIndex index(part);
   const Eigen::Vector3d truth(12.0, -7.0, 0.3);
   const double c = 0.024;
-  const FitResult f = fit_pose(index, blurred_arcs(part, truth, c), truth + Eigen::Vector3d(0.1, -0.05, 0.002), FitOptions{});
+  FitOptions fo;
+  fo.fit_curvature = true;
+  const FitResult f = fit_pose(index, blurred_arcs(part, truth, c), truth + Eigen::Vector3d(0.1, -0.05, 0.002), fo);
   EXPECT_NEAR(f.curvature_shift_mm2, c, 1e-5);
   EXPECT_NEAR(f.offset_mm, 0.0, 1e-5);
   EXPECT_NEAR(f.pose.x(), truth.x(), 1e-5);
   EXPECT_NEAR(f.pose.y(), truth.y(), 1e-5);
   EXPECT_NEAR(f.pose.z(), truth.z(), 1e-7);
   EXPECT_LT(f.rms_mm, 1e-4);
-  // Without the shift the same fit finds c = 0.
-  EXPECT_NEAR(fit_pose(index, blurred_arcs(part, truth, 0.0), truth, FitOptions{}).curvature_shift_mm2, 0.0, 1e-7);
+  // Without the shift the same fit finds c = 0; with the unknown off (the default) the shifted
+  // arcs leave their residual.
+  EXPECT_NEAR(fit_pose(index, blurred_arcs(part, truth, 0.0), truth, fo).curvature_shift_mm2, 0.0, 1e-7);
+  EXPECT_GT(fit_pose(index, blurred_arcs(part, truth, c), truth, FitOptions{}).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
 }
 
 // A lit facing wall: the top edge seen band * B tanh(p / B) outward, p the band's width (top
