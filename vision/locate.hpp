@@ -27,7 +27,7 @@ struct LocateOptions {
   bool ring_when_refused = true;
   /// A lit facing wall's pull on the seen edge saturates over this many blur sigmas (the blur
   /// estimated from the edges; EdgeSet::band_saturation_mm; 0: linear in the band's width).
-  double band_saturation_sigmas = 1.8;
+  double band_saturation_sigmas = 0.0;
   /// Two candidates are equally good when their inlier fractions differ by less than this.
   double ambiguity_margin = 0.01;
   /// Candidates (and the two faces) whose outlines coincide within this many mm are one
