@@ -65,6 +65,12 @@ struct FitOptions {
   /// Closest points from PartIndex::grid (false: every loop queried, the reference it is
   /// checked and benchmarked against; same answers).
   bool part_grid = true;
+  /// Fit the blurred arcs' shift towards their centre (FitResult::curvature_shift_mm2). Off by
+  /// default: it takes the arcs' systematic residual out of the sandwich, and on the ideal
+  /// renderer (test_locate's NEES tests) P then came out too small (mean NEES 9.8 for 3 dof)
+  /// although the error fell (max 0.0056 -> 0.0043 mm); on the realistic renderer it takes the
+  /// worst fit residuals from 1.67 to 1.12 of the edge noise. Not resolved.
+  bool fit_curvature = false;
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of
@@ -87,6 +93,10 @@ struct EdgeSet {
   /// of the camera's height scales them about the camera's foot, which the pose alone cannot
   /// follow): the prior of the fit's scale unknown; 0: no scale fitted.
   double scale_sigma = 0;
+  /// Width over which a lit facing wall's pull on the seen edge saturates (B in B tanh(p / B),
+  /// mm; 0: linear in the band's width p). For a half-level crossing of a blurred step next to
+  /// a darker band it is about 1.8 blur sigmas (locate: from the edges' gradient and contrast).
+  double band_saturation_mm = 0;
 };
 
 /// Every `every`-th edge point (top, foot, loop_of; not d_extrinsics): the coarse fit's points.
@@ -101,6 +111,7 @@ struct FitResult {
   double offset_mm = 0;                            // uniform outward offset of the seen edges
   double band = 0;                                 // share of a lit facing wall's band in the seen edge
   double scale = 0;                                // the outline's fitted scale - 1 (about PartIndex::centre)
+  double curvature_shift_mm2 = 0;                  // blurred arcs seen this much / R towards their centre (s^2 / 2)
   double inlier_fraction = 0;                      // of the edge points
   double coverage = 0;                             // fraction of the outline with inliers on it
   double correlation_inflation = 1;                // sandwich / white-noise variance (mean over x, y, theta)
