@@ -12,40 +12,15 @@
 #include <vector>
 
 #include "registration/pair_kernel.hpp"
+#include "tests/registration/kernel_cases.hpp"
 
 namespace sram {
 namespace {
 
-ToolModel tool() {
-  ToolModel t;
-  t.radius_mm = 5.55625;
-  t.stiffness_N_per_m = 24000.0;
-  return t;
-}
-
-struct Case {
-  std::string name;
-  Feature feature;
-  double r_min, r_max;  // distance of the tool centre from the feature reference point p
-};
-
-std::vector<Case> cases() {
-  Feature line;
-  line.kind = Feature::Kind::Line;
-  line.p = Vec2(3.0, -2.0);
-  line.t = Vec2(std::cos(0.7), std::sin(0.7));
-  Feature circle;
-  circle.kind = Feature::Kind::Circle;
-  circle.p = Vec2(-4.0, 5.0);
-  circle.radius = 10.0;
-  Feature vertex;
-  vertex.kind = Feature::Kind::Point;
-  vertex.p = Vec2(1.0, 2.0);
-  return {{"line", line, 0.5, 12.0},
-          {"circle_convex", circle, 10.5, 25.0},
-          {"circle_concave", circle, 1.0, 9.5},
-          {"vertex", vertex, 0.5, 12.0}};
-}
+using kernel_cases::Case;
+using kernel_cases::cases;
+using kernel_cases::random_observation;
+using kernel_cases::tool;
 
 struct Sample {
   std::vector<Observation> obs;
@@ -64,15 +39,9 @@ Sample sample(const StateFrame& x, int n, int run, const std::vector<int>& degen
   Sample s;
   for (int i = 0; i < n; ++i) {
     const Case& c = all[size_t(first_case + i / run) % all.size()];
-    const double phi = M_PI * U(rng);
-    const double dist = c.r_min + (c.r_max - c.r_min) * 0.5 * (1 + U(rng));
-    Observation o;
-    o.p_t = x.R * (c.feature.p + dist * Vec2(std::cos(phi), std::sin(phi))) + x.rho.head<2>();
+    Observation o = random_observation(c, x, U, rng);
     for (int d : degenerate)
       if (d == i) o.p_t = x.R * c.feature.p + x.rho.head<2>();
-    const double ang = M_PI * U(rng);
-    o.u_n = Vec2(std::cos(ang), std::sin(ang));
-    o.force_N = 3.0 + U(rng);
     s.obs.push_back(o);
     s.features.push_back(c.feature);
     s.q.push_back(x.R.transpose() * (o.p_t - x.rho.head<2>()));
