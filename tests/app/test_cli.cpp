@@ -1,9 +1,7 @@
 // The `sram` program as a user runs it: help, exit codes, one-line errors naming the file, the
 // outputs of simulate and montecarlo, and parts. (sram estimate is tested with its own code.)
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -11,23 +9,16 @@
 #include <string>
 #include <vector>
 
+#include "tests/app/sram_cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 const std::string kSource = SRAM_SOURCE_DIR;
 const std::string kPaperYaml = kSource + "/data/scenarios/paper.yaml";
 
-struct Result {
-  int status = -1;  // exit code
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using Result = sram_test::CliRun;
+using sram_test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
@@ -49,17 +40,7 @@ class Cli : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   // Runs `sram ARGS` in the temp folder, capturing stdout and stderr.
-  Result sram(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = "cd '" + dir_.string() + "' && '" + std::string(SRAM_BINARY) + "' " + args + " > '" +
-                            out.string() + "' 2> '" + err.string() + "'";
-    const int raw = std::system(cmd.c_str());
-    Result r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
+  Result sram(const std::string& args) const { return sram_test::run_sram(args, dir_); }
 
   // Expects exit 2 and exactly one stderr line containing every `needle`.
   void expect_one_line_error(const std::string& args, const std::vector<std::string>& needles) const {

@@ -1,10 +1,8 @@
 // `sram locate` as a user runs it on a rendered image: the uncertainty refusal's limits from the
 // command line (--max-sigma-mm, --max-sigma-deg), the JSON and the exit code.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -13,6 +11,7 @@
 #include <string>
 
 #include "app/io/camera_yaml.hpp"
+#include "tests/app/sram_cli_run.hpp"
 #include "app/io/part_loader.hpp"
 #include "vision/render.hpp"
 
@@ -21,17 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 const std::string kSource = SRAM_SOURCE_DIR;
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using sram_test::CliRun;
 
 class LocateCli : public ::testing::Test {
  protected:
@@ -49,15 +38,7 @@ class LocateCli : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   CliRun locate(const std::string& extra) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = "'" + std::string(SRAM_BINARY) + "' locate '" + image_ + "' --part '" + dxf_ + "' --camera '" +
-                            camera_ + "' " + extra + " > '" + out.string() + "' 2> '" + err.string() + "'";
-    const int raw = std::system(cmd.c_str());
-    CliRun r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+    return sram_test::run_sram("locate '" + image_ + "' --part '" + dxf_ + "' --camera '" + camera_ + "' " + extra, dir_);
   }
 
   fs::path dir_;
