@@ -27,7 +27,7 @@ struct LocateOptions {
   bool ring_when_refused = true;
   /// A lit facing wall's pull on the seen edge saturates over this many blur sigmas (the blur
   /// estimated from the edges; EdgeSet::band_saturation_mm; 0: linear in the band's width).
-  double band_saturation_sigmas = 0.0;
+  double band_saturation_sigmas = 1.8;
   /// Two candidates are equally good when their inlier fractions differ by less than this.
   double ambiguity_margin = 0.01;
   /// Candidates (and the two faces) whose outlines coincide within this many mm are one
@@ -45,8 +45,9 @@ struct LocateOptions {
   /// profile's asymmetry under blur, lens shading, JPEG), in px: added to P_image as a shift of
   /// every edge point, which the pose absorbs and the residuals therefore cannot show (the block
   /// sandwich does not see it). 0.02 px: the held-out field check's image errors at 0.15 mm/px
-  /// (a y bias of 0.003-0.005 mm on most scenes against a sandwich sigma of 0.002 mm).
-  double edge_bias_px = 0.02;
+  /// (a y bias of 0.003-0.005 mm on most scenes against a sandwich sigma of 0.002 mm). 0.015 px
+  /// since the thick parts' own term (FitOptions::parallax_error) carries their share.
+  double edge_bias_px = 0.015;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
   bool use_extrinsics_covariance = true;
   /// Both faces are tried; the mirrored face is "clearly better" when its outline coverage is

@@ -282,8 +282,10 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   iterate(o.max_iterations);
   // Stage 2: reject points beyond reject_k robust sigmas (clutter, scratches, burrs), refit;
   // again until the inliers at the fitted pose are the ones it was fitted to (a closest point
-  // that changes piece at a corner or a neck can move a point across the limit), at most 3 rounds.
-  for (int round = 0; round < 3; ++round) {
+  // that changes piece at a corner or a neck can move a point across the limit; from a start
+  // millimetres off the robust sigma falls by a factor of 100 over several rounds, each limit
+  // tighter than the last), at most max_reject_rounds.
+  for (int round = 0; round < o.max_reject_rounds; ++round) {
     linearise(res.pose);
     const double lim = o.reject_k * sigma;
     const std::vector<char> before = in;
@@ -341,6 +343,27 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   res.correlation_inflation = (P_sandwich.topLeftCorner<3, 3>() * Pw3.inverse()).trace() / 3.0;
   // Never below white noise: a sandwich from few blocks can come out small by chance.
   res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
+  if (o.parallax_error > 0 && e.foot.size() == n) {
+    // A thick part's seen edge is modelled from its parallax p (top minus foot along the
+    // outline's normal: which of them bounds a silhouette, the lit wall band's share) and the
+    // models hold only to a fraction of p: an error parallax_error * p common to each wall (a
+    // primitive of the outline), independent between walls. It moves the pose by -Hi g_w per
+    // unit; what the offset and band unknowns absorb is already out of the top-left block. The
+    // residuals cannot show it where the pose and those unknowns take it up.
+    const Eigen::Matrix2d R = Eigen::Rotation2Dd(res.pose.z()).toRotationMatrix();
+    std::vector<std::pair<std::pair<int, int>, VecU>> walls;  // (loop, primitive), sum of w J' side p
+    for (size_t i = 0; i < n; ++i) {
+      if (!in[i]) continue;
+      const double p = std::abs((R * match[i].away).dot(e.top[i] - e.foot[i]));
+      const std::pair<int, int> key(match[i].loop, match[i].cp.primitive);
+      auto it = std::find_if(walls.begin(), walls.end(), [&](const auto& wl) { return wl.first == key; });
+      if (it == walls.end()) it = walls.insert(walls.end(), {key, VecU::Zero()});
+      it->second += w[i] * J[i].transpose() * (-J[i](3) * p);  // J(3) = -side: dr / d(outward shift) = side
+    }
+    MatU S = MatU::Zero();
+    for (const auto& wl : walls) S += wl.second * wl.second.transpose();
+    res.P += o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
+  }
   if (!e.d_extrinsics.empty()) {
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
     Eigen::Matrix<double, kU, 6> b = Eigen::Matrix<double, kU, 6>::Zero();

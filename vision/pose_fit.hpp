@@ -49,6 +49,7 @@ struct FitOptions {
   int max_iterations = 50;
   double huber_k = 1.5;              // Huber threshold in robust sigmas
   double reject_k = 3.5;             // after the Huber fit, points beyond this many sigmas are outliers
+  int max_reject_rounds = 8;         // reject-and-refit rounds until the inliers settle (3 kept 30-sigma points: seed 8195)
   double sigma_floor_mm = 0.005;     // lower bound of the robust sigma
   int block = 16;                    // consecutive points per block of the covariance
   double coverage_bin_mm = 2.0;      // outline pieces of this length count as matched or not
@@ -65,12 +66,18 @@ struct FitOptions {
   /// Closest points from PartIndex::grid (false: every loop queried, the reference it is
   /// checked and benchmarked against; same answers).
   bool part_grid = true;
-  /// Fit the blurred arcs' shift towards their centre (FitResult::curvature_shift_mm2). Off by
-  /// default: it takes the arcs' systematic residual out of the sandwich, and on the ideal
-  /// renderer (test_locate's NEES tests) P then came out too small (mean NEES 9.8 for 3 dof)
-  /// although the error fell (max 0.0056 -> 0.0043 mm); on the realistic renderer it takes the
-  /// worst fit residuals from 1.67 to 1.12 of the edge noise. Not resolved.
-  bool fit_curvature = false;
+  /// Fit the blurred arcs' shift towards their centre (FitResult::curvature_shift_mm2): on the
+  /// realistic renderer it takes the worst fit residuals from 1.67 to 1.12 of the edge noise and
+  /// the ideal renderer's error from 0.0056 to 0.0043 mm. It also takes the arcs' systematic
+  /// residual out of the sandwich, which had covered the edges' common bias on the ideal
+  /// renderer (LocateOptions::edge_bias_px now does).
+  bool fit_curvature = true;
+  /// A thick part's edge models (silhouette foot or top, the lit wall band) hold to this fraction
+  /// of the parallax p (top minus foot along the normal): an error parallax_error * p common to
+  /// each primitive is added to P (0: none; t = 0: no parallax). 0.015: on the development sets
+  /// (seeds 5000-5199, 8000-8199) the mean NEES of thick parts (t > 3 mm) was 3.0-4.2 without it
+  /// against 2.1-2.9 for thin ones; with it and edge_bias_px 0.015, every class 2.4-3.4 (README).
+  double parallax_error = 0.015;
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of

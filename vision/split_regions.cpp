@@ -5,7 +5,7 @@
 namespace sram {
 
 std::vector<Region> split_touching(const cv::Mat& mask, const cv::Rect& roi_in, double erode_radius_px,
-                                   double min_area_px, double min_hole_px, int guard_px) {
+                                   double min_area_px, double min_hole_px, double guard_px) {
   const int pad = 2;
   const cv::Rect roi = (roi_in + cv::Size(2 * pad, 2 * pad) - cv::Point(pad, pad)) & cv::Rect(0, 0, mask.cols, mask.rows);
   const cv::Mat m = mask(roi).clone();
@@ -16,23 +16,21 @@ std::vector<Region> split_touching(const cv::Mat& mask, const cv::Rect& roi_in, 
   const int n = cv::connectedComponents(eroded, cores, 8, CV_32S);
   std::vector<Region> out;
   auto add = [&](const cv::Mat& piece) {
+    // Distance of every pixel to the clutter (the merged region's pixels outside this piece).
+    cv::Mat to_clutter;
+    cv::distanceTransform(~(m & ~piece), to_clutter, cv::DIST_L2, cv::DIST_MASK_5);
     for (Region& r : regions_of(piece, min_area_px, min_hole_px)) {
-      // The cut: outline points whose 8 neighbours all lie in the merged region.
+      // The cut and its guard: outline points within guard_px of the clutter. The edge profile
+      // there still reads the clutter's blurred edge, and an object that meets the part at a
+      // shallow angle (a disc tangent to a side) stays that near over tens of pixels of outline.
       const int n_out = static_cast<int>(r.outer.size());
       std::vector<char> cut(n_out, 0);
       bool any = false;
       for (int i = 0; i < n_out; ++i) {
-        const cv::Point& p = r.outer[i];
-        if (p.x < 1 || p.y < 1 || p.x >= m.cols - 1 || p.y >= m.rows - 1) continue;
-        cut[i] = cv::countNonZero(m(cv::Rect(p.x - 1, p.y - 1, 3, 3))) == 9;
+        cut[i] = to_clutter.at<float>(r.outer[i]) <= guard_px;
         any = any || cut[i];
       }
-      if (any) {
-        r.outer_cut.assign(n_out, 0);
-        for (int i = 0; i < n_out; ++i)
-          if (cut[i])
-            for (int d = -guard_px; d <= guard_px; ++d) r.outer_cut[((i + d) % n_out + n_out) % n_out] = 1;
-      }
+      if (any) r.outer_cut = std::move(cut);
       for (cv::Point& p : r.outer) p += roi.tl();
       for (auto& h : r.holes)
         for (cv::Point& p : h) p += roi.tl();

@@ -26,6 +26,7 @@ struct FieldStats {
   int ambiguous = 0;  // ambiguous results that offer the true pose among their candidates
   int wrong_unlocated = 0;   // of `wrong`: upside-down parts located as a pose, ambiguous results without the truth
   int turned_symmetric = 0;  // of `located`: upside-down mirror-symmetric parts (the same job), scored as the rest
+  int turned_symmetric_unflagged = 0;  // of those: located without LocateDiagnostics::mirror_symmetric
   double max_xy = 0, max_th = 0, nees_sum = 0, max_resid_ratio = 0, sum_resid_ratio = 0;
   // The image's own share of the error: the error less the calibration draw's (-G xi, to first
   // order), against P_image; reported, not asserted.
@@ -117,7 +118,11 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     const LocateResult r = locate_part(img, part, calibrated, lo_opt);
     if (std::getenv("SRAM_TIMING"))
       std::printf("locate %.1f ms\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
-    if (so.upside_down && (asymmetric || !r.diagnostics.mirror_symmetric)) {
+    // An upside-down asymmetric part located as a pose is a confident wrong answer. A
+    // mirror-symmetric one is the same job either way (the issue): its pose is scored like any
+    // other, whether or not locate proved the symmetry (LocateDiagnostics::mirror_symmetric,
+    // which needs the turned-over face's fit to land on the covering placement).
+    if (so.upside_down && asymmetric) {
       ++st.wrong, ++st.wrong_unlocated;
       ADD_FAILURE() << "upside-down part located as a pose, seed " << seed << " (part mirror-symmetric "
                     << sym.mirror_symmetric << ", locate says " << r.diagnostics.mirror_symmetric << "; error against the "
@@ -133,6 +138,7 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     const Eigen::Vector3d truth_drawn = so.upside_down ? drawn_pose_of_turned_over(sym, truth) : truth;
     const Eigen::Vector3d e = pose_error(r.pose, truth_drawn, sym);
     st.turned_symmetric += so.upside_down;
+    st.turned_symmetric_unflagged += so.upside_down && !r.diagnostics.mirror_symmetric;
     if (r.ambiguous) {
       bool offered = false;
       for (const LocateCandidate& c : r.candidates) {
@@ -205,10 +211,10 @@ inline double nees_hi(int n) {
 }
 
 inline void print(const char* name, const FieldStats& st) {
-  std::printf("%s: %d scenes, %d located (%d of them turned-over mirror-symmetric parts), %d ambiguous (truth offered), %d refused, "
+  std::printf("%s: %d scenes, %d located (%d of them turned-over mirror-symmetric parts, %d of those not flagged mirror-symmetric), %d ambiguous (truth offered), %d refused, "
               "upside down %d detected of %d (asymmetric), %d wrong; "
               "max error %.4f mm %.4f deg; mean NEES %.2f (95%% %.2f..%.2f); fit rms / edge noise mean %.2f max %.2f\n",
-              name, st.n, st.located, st.turned_symmetric, st.ambiguous, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
+              name, st.n, st.located, st.turned_symmetric, st.turned_symmetric_unflagged, st.ambiguous, st.refused, st.flipped_detected, st.flipped_expected, st.wrong, st.max_xy,
               st.max_th, st.nees_sum / std::max(st.located, 1), nees_lo(std::max(st.located, 1)),
               nees_hi(std::max(st.located, 1)), st.sum_resid_ratio / std::max(st.located, 1), st.max_resid_ratio);
   std::printf("  the image's share (error less the calibration draw's): max %.4f mm, mean NEES against P_image %.2f\n",

@@ -1,7 +1,7 @@
 // The field check on parts and a camera the locator was not developed on: third-party
 // DXF parts of ../shared/data/dxf and field_holdout_camera(), random poses covering both
 // lightings, thicknesses of 1-6 mm, clutter (two objects touching the part) and 20% of the
-// parts upside down. SRAM_FIELD_POSES sets the number of scenes (CI: 24; the check: 200).
+// parts upside down. SRAM_FIELD_POSES sets the number of scenes (CI: 40; the check: 200).
 #include <gtest/gtest.h>
 
 #include "field_check.hpp"
@@ -91,10 +91,12 @@ TEST(Field, TableCalibrationOfTheHeldOutCameraIsHonest) {
   EXPECT_LT(nees / n, 7.4);
 }
 
-// In CI with 24 scenes (seeds 5000-5023, about 1 s of CPU each); the 200 with
+// In CI with 40 scenes (seeds 5000-5039, about 1 s of CPU each); the 200 with
 //   SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.HeldOut*
+// (24 were too few for the NEES interval: the scenes' NEES are not one chi-square but a mix of
+// classes, heavy-tailed, and the first 24 gave 1.6-1.9 under models that put 200 at 2.9-3.3.)
 TEST(Field, HeldOutPartsAndCamera) {
-  const int total = std::getenv("SRAM_FIELD_POSES") ? std::atoi(std::getenv("SRAM_FIELD_POSES")) : 24;
+  const int total = std::getenv("SRAM_FIELD_POSES") ? std::atoi(std::getenv("SRAM_FIELD_POSES")) : 40;
   // Parts whose size suits the camera's 235 x 176 mm view; their symmetry is found from the
   // geometry, not declared (ezdxf_forms 20 is a plain rectangle: symmetric every way).
   const std::vector<std::pair<const char*, int>> files = {

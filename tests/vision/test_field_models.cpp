@@ -57,10 +57,12 @@ TEST(PoseFit, BlurredArcsAreSeenTowardsTheirCentre) {
   EXPECT_NEAR(f.pose.y(), truth.y(), 1e-5);
   EXPECT_NEAR(f.pose.z(), truth.z(), 1e-7);
   EXPECT_LT(f.rms_mm, 1e-4);
-  // Without the shift the same fit finds c = 0; with the unknown off (the default) the shifted
-  // arcs leave their residual.
+  // Without the shift the same fit finds c = 0; with the unknown off the shifted arcs leave
+  // their residual.
   EXPECT_NEAR(fit_pose(index, blurred_arcs(part, truth, 0.0), truth, fo).curvature_shift_mm2, 0.0, 1e-7);
-  EXPECT_GT(fit_pose(index, blurred_arcs(part, truth, c), truth, FitOptions{}).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
+  FitOptions off;
+  off.fit_curvature = false;
+  EXPECT_GT(fit_pose(index, blurred_arcs(part, truth, c), truth, off).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
 }
 
 // A lit facing wall: the top edge seen band * B tanh(p / B) outward, p the band's width (top
@@ -108,6 +110,50 @@ TEST(PoseFit, LitWallBandSaturates) {
   EXPECT_GT(fit_pose(index, linear, truth, FitOptions{}).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
 }
 
+// The thick part's model error (FitOptions::parallax_error k): an error k p common to each wall,
+// p the parallax along the normal. On a 40 mm square whose four walls all have parallax p and
+// none faces the camera (its centre under the camera: the top bounds every wall), a shift d_j of
+// wall j moves x by (d_right - d_left) / 2 once the uniform offset has taken their mean, so P
+// grows by (k p)^2 / 2 in x and in y and not in theta. The points have no noise, so P without the
+// term is zero and the difference is the term alone.
+TEST(PoseFit, ParallaxModelErrorIsCommonToEachWall) {
+  const std::vector<Vec2> c = {{-20, -20}, {20, -20}, {20, 20}, {-20, 20}};
+  Part part;
+  for (int i = 0; i < 4; ++i) part.outer.push_back(make_segment(c[i], c[(i + 1) % 4]));
+  const PartIndex index(part);
+  const double p = 0.5, k = 0.1;
+  EdgeSet e;
+  e.silhouette = true;
+  e.eye_xy = Vec2::Zero();
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 200; ++j) {
+      const Vec2 a = c[i], b = c[(i + 1) % 4];
+      const Vec2 q = a + (b - a) * (j + 0.5) / 200;
+      const Vec2 away = Vec2((b - a).y(), -(b - a).x()).normalized();  // counter-clockwise: outward on the right
+      // 1 um outside (a uniform offset, which the fit takes up): a point exactly on the outline
+      // has no side to be away from.
+      e.top.push_back(q + 1e-3 * away);
+      e.foot.push_back(q + (1e-3 + p) * away);  // the foot's ray meets the table further from the camera
+      e.loop_of.push_back(0);
+    }
+  FitOptions fo;
+  fo.coarse_first = false;
+  fo.parallax_error = 0;
+  const FitResult without = fit_pose(index, e, Eigen::Vector3d::Zero(), fo);
+  fo.parallax_error = k;
+  const FitResult with = fit_pose(index, e, Eigen::Vector3d::Zero(), fo);
+  EXPECT_LT(without.P.norm(), 1e-15);
+  const Eigen::Matrix3d dP = with.P - without.P;
+  EXPECT_NEAR(dP(0, 0), k * k * p * p / 2, 1e-9);
+  EXPECT_NEAR(dP(1, 1), k * k * p * p / 2, 1e-9);
+  EXPECT_NEAR(dP(2, 2), 0.0, 1e-12);
+  EXPECT_NEAR(dP(0, 1), 0.0, 1e-9);
+  // A thin part (no foot points) has no such term.
+  EdgeSet thin = e;
+  thin.foot.clear();
+  EXPECT_LT(fit_pose(index, thin, Eigen::Vector3d::Zero(), fo).P.norm(), 1e-15);
+}
+
 // The mirror map: a mirror-symmetric part's turned-over outline has a placement covering the
 // drawn one, and composing with it maps a drawn pose to the turned-over pose covering it; an
 // asymmetric part has none.
@@ -134,13 +180,8 @@ TEST(PartSymmetry, CoveringPoseOfTheTurnedOverOutline) {
   }
 }
 
-// Development scenes of the held-out check (SRAM_FIELD_SEED=6000) that were refused or scored
-// wrong before this round and are located now: 6002 (the frame part with touching clutter, every
-// drawn fit 9 mm and 180 deg off; its turned-over face fitted, the mirror map gives the drawn
-// start), 6023 (a turned-over rectangle: a degenerate mirrored fit at the sigma floor outranked
-// the whole outline, mirror_symmetric was missed), 6028 (a screw and a disc on a corner inside
-// the area tolerance turned the principal axes by 15 deg; the ring of starts after the refusal).
-TEST(Field, DevelopmentScenesOnceRefusedAreLocated) {
+// One scene of the held-out check's run from `base` (SRAM_FIELD_SEED), as that run draws it.
+FieldStats one_scene(unsigned base, unsigned seed) {
   const std::vector<std::pair<const char*, int>> files = {
       {"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
   std::vector<Part> parts;
@@ -152,18 +193,44 @@ TEST(Field, DevelopmentScenesOnceRefusedAreLocated) {
   const CameraModel cam = field_holdout_camera();
   const char* before = std::getenv("SRAM_FIELD_ONLY");
   const std::string saved = before ? before : "";
+  setenv("SRAM_FIELD_ONLY", std::to_string(seed).c_str(), 1);
+  FieldStats st;
+  std::mt19937 rng(2026 + (base - 5000));
+  for (unsigned s = base; s <= seed; ++s) run_one(parts[(s - base) % 4], cam, rng, s, 0.2, st, false, &syms[(s - base) % 4], true);
+  if (before) setenv("SRAM_FIELD_ONLY", saved.c_str(), 1);
+  else unsetenv("SRAM_FIELD_ONLY");
+  return st;
+}
+
+// Development scenes of the held-out check (SRAM_FIELD_SEED=6000) that were refused or scored
+// wrong before this round and are located now: 6002 (the frame part with touching clutter, every
+// drawn fit 9 mm and 180 deg off; its turned-over face fitted, the mirror map gives the drawn
+// start), 6023 (a turned-over rectangle: a degenerate mirrored fit at the sigma floor outranked
+// the whole outline, mirror_symmetric was missed), 6028 (a screw and a disc on a corner inside
+// the area tolerance turned the principal axes by 15 deg; the ring of starts after the refusal).
+TEST(Field, DevelopmentScenesOnceRefusedAreLocated) {
   for (const unsigned seed : {6002u, 6023u, 6028u}) {
-    setenv("SRAM_FIELD_ONLY", std::to_string(seed).c_str(), 1);
-    FieldStats st;
-    std::mt19937 rng(2026 + 1000);  // the draws of SRAM_FIELD_SEED=6000
-    for (unsigned s = 6000; s <= seed; ++s) run_one(parts[(s - 6000) % 4], cam, rng, s, 0.2, st, false, &syms[(s - 6000) % 4], true);
+    const FieldStats st = one_scene(6000, seed);
     EXPECT_EQ(st.n, 1) << seed;
     EXPECT_EQ(st.located, 1) << seed;
     EXPECT_EQ(st.wrong, 0) << seed;
     EXPECT_LE(st.max_xy, 0.02) << seed;
   }
-  if (before) setenv("SRAM_FIELD_ONLY", saved.c_str(), 1);
-  else unsetenv("SRAM_FIELD_ONLY");
+}
+
+// Scenes of SRAM_FIELD_SEED=8000 whose fit kept points 30 sigma off as inliers: the rectangle
+// with two discs against it that no erosion splits off (8139 front light, 8195 back light), a
+// start millimetres off, the robust sigma falling from 2.7 to 0.03 mm over the reject-and-refit
+// rounds. With three rounds the last refit's pose left 37 inliers beyond the limit (fit rms /
+// edge noise 2.71 and 2.65); the rounds now go on until the inliers settle.
+TEST(Field, RejectionRoundsGoOnUntilTheInliersSettle) {
+  for (const unsigned seed : {8139u, 8195u}) {
+    const FieldStats st = one_scene(8000, seed);
+    EXPECT_EQ(st.n, 1) << seed;
+    EXPECT_EQ(st.located, 1) << seed;
+    EXPECT_EQ(st.wrong, 0) << seed;
+    EXPECT_LE(st.max_resid_ratio, 1.3) << seed;
+  }
 }
 
 }  // namespace

@@ -82,10 +82,13 @@ void run_random(const Part& part, const CameraModel& cam, bool bright, bool clut
     ro.light_gradient = 0.4;
     ro.blur_px = 1.2;
     const cv::Mat img = render_part(part, truth, cam, ro);
-    // The ideal renderer's edges have no common sub-pixel bias: the fit's own covariance is
-    // what is checked here (the field check tests the bias term on the realistic renderer).
+    // The ideal renderer's common sub-pixel edge bias is a quarter of the realistic one's (no
+    // JPEG, vignetting or lens shading; its light gradient and supersampling remain): 0.005 px.
+    // With the blurred arcs' shift fitted, the residuals no longer carry the arcs' systematic
+    // part and the fit's own covariance without it came out too small (mean NEES 9.8 and 11.3
+    // for 3 dof on these poses, errors at most 0.005 mm); 0.005 px gave 2.40 and 2.84, 0.01 px 1.29 and 1.57.
     LocateOptions lo;
-    lo.edge_bias_px = 0;
+    lo.edge_bias_px = 0.005;
     const LocateResult r = locate_part(img, part, cam, lo);
     EXPECT_FALSE(r.ambiguous) << "pose " << truth.transpose();
     Eigen::Vector3d e = r.pose - truth;
