@@ -124,13 +124,10 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     // which needs the turned-over face's fit to land on the covering placement).
     if (so.upside_down && asymmetric) {
       ++st.wrong, ++st.wrong_unlocated;
-      ADD_FAILURE() << "upside-down part located as a pose, seed " << seed << " (part mirror-symmetric "
-                    << sym.mirror_symmetric << ", locate says " << r.diagnostics.mirror_symmetric << "; error against the "
-                    << "covering drawn pose "
-                    << (sym.mirror_symmetric ? Eigen::RowVector3d(pose_error(r.pose, drawn_pose_of_turned_over(sym, truth), sym).transpose())
-                                             : Eigen::RowVector3d(Eigen::RowVector3d::Constant(NAN)))
-                    << ", sigma " << r.diagnostics.sigma_edge_mm << " mirrored sigma " << r.diagnostics.mirrored_sigma_mm
-                    << " coverage " << r.diagnostics.coverage << " mirrored " << r.diagnostics.mirrored_coverage << ")";
+      ADD_FAILURE() << "upside-down asymmetric part located as a pose, seed " << seed << " (locate says mirror-symmetric "
+                    << r.diagnostics.mirror_symmetric << ", sigma " << r.diagnostics.sigma_edge_mm << " mirrored sigma "
+                    << r.diagnostics.mirrored_sigma_mm << " coverage " << r.diagnostics.coverage << " mirrored "
+                    << r.diagnostics.mirrored_coverage << ")";
       return;
     }
     // A mirror-symmetric part turned over is the same job either way: its pose is scored against
