@@ -75,6 +75,16 @@ inline CameraModel field_holdout_camera() {
   return c;
 }
 
+// A camera for the parts no setting was tuned on (Field.UnseenPartsAndCamera): 2448 x 2048,
+// 0.12 mm/px from 1050 mm, looking at the board's middle from 2.8 deg off vertical, principal
+// point off centre, milder barrel and stronger tangential distortion than the held-out camera's.
+inline CameraModel field_unseen_camera() {
+  CameraModel c = look_at_camera(2448, 2048, {43, -86, 1050}, {80, -50}, 0.12, {-0.07, 0.02, -0.0009, 0.0007, 0.0});
+  c.K(0, 2) -= 14.0;
+  c.K(1, 2) += 8.5;
+  return c;
+}
+
 // The table calibration board of the held-out camera: 9 x 6 inner corners, 20 mm squares
 // (200 x 140 mm, the white paper around it the table's), lying on the table.
 inline cv::Size field_board() { return {9, 6}; }

@@ -91,16 +91,14 @@ TEST(Field, TableCalibrationOfTheHeldOutCameraIsHonest) {
   EXPECT_LT(nees / n, 7.4);
 }
 
-// In CI with 40 scenes (seeds 5000-5039, about 1 s of CPU each); the 200 with
-//   SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.HeldOut*
-// (24 were too few for the NEES interval: the scenes' NEES are not one chi-square but a mix of
-// classes, heavy-tailed, and the first 24 gave 1.6-1.9 under models that put 200 at 2.9-3.3.)
-TEST(Field, HeldOutPartsAndCamera) {
-  const int total = std::getenv("SRAM_FIELD_POSES") ? std::atoi(std::getenv("SRAM_FIELD_POSES")) : 40;
-  // Parts whose size suits the camera's 235 x 176 mm view; their symmetry is found from the
-  // geometry, not declared (ezdxf_forms 20 is a plain rectangle: symmetric every way).
-  const std::vector<std::pair<const char*, int>> files = {
-      {"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
+// The check on `files` seen by `cam` (calibrated on a board, as run_one does): N random
+// scenes from seed `base` (SRAM_FIELD_POSES, SRAM_FIELD_SEED override both), scored and asserted.
+// The NEES interval is asserted from 40 located scenes on: the scenes' NEES are not one
+// chi-square but a heavy-tailed mix of classes (per 200-scene set: median 2.0-2.5, max 17-36), and
+// 24 of them gave 1.6-1.9 under settings that put every 200-scene set at 2.8-3.1.
+void check_field(const char* name, const std::vector<std::pair<const char*, int>>& files, const CameraModel& cam,
+                 int total_default, int base_default) {
+  const int total = std::getenv("SRAM_FIELD_POSES") ? std::atoi(std::getenv("SRAM_FIELD_POSES")) : total_default;
   std::vector<Part> parts;
   std::vector<PartSymmetries> syms;
   for (const auto& [file, index] : files) {
@@ -109,16 +107,15 @@ TEST(Field, HeldOutPartsAndCamera) {
     std::printf("%s part %d: mirror-symmetric %d, %zu rotation(s)\n", file, index, syms.back().mirror_symmetric,
                 syms.back().rotations_rad.size());
   }
-  // SRAM_FIELD_SEED: the first scene's seed (default 5000; another base draws other scenes).
-  const int base = std::getenv("SRAM_FIELD_SEED") ? std::atoi(std::getenv("SRAM_FIELD_SEED")) : 5000;
-  const CameraModel cam = field_holdout_camera();
+  // SRAM_FIELD_SEED: the first scene's seed (another base draws other scenes).
+  const int base = std::getenv("SRAM_FIELD_SEED") ? std::atoi(std::getenv("SRAM_FIELD_SEED")) : base_default;
   FieldStats st;
   std::mt19937 rng(2026 + (base - 5000));
   for (int i = 0; i < total; ++i) {
     const size_t k = i % parts.size();
     run_one(parts[k], cam, rng, base + i, 0.2, st, false, &syms[k], true);
   }
-  print("held-out parts and camera", st);
+  print(name, st);
   // Every scene is accounted for (SRAM_FIELD_ONLY leaves the others out).
   EXPECT_EQ(st.located + st.ambiguous + st.refused + st.flipped_detected + st.wrong_unlocated, st.n);
   EXPECT_EQ(st.wrong, 0);
@@ -126,10 +123,35 @@ TEST(Field, HeldOutPartsAndCamera) {
   EXPECT_LE(st.max_xy, 0.1);
   EXPECT_LE(st.max_th, 0.05);
   EXPECT_LE(st.max_resid_ratio, 1.5);
-  EXPECT_GT(st.nees_sum / st.located, nees_lo(st.located));
-  EXPECT_LT(st.nees_sum / st.located, nees_hi(st.located));
+  EXPECT_GT(st.located, 0);
+  if (st.located >= 40) {
+    EXPECT_GT(st.nees_sum / st.located, nees_lo(st.located));
+    EXPECT_LT(st.nees_sum / st.located, nees_hi(st.located));
+  }
   // Refusals and ambiguities name their cause or offer the truth, and stay few.
-  EXPECT_LE(st.refused + st.ambiguous, total / 10);
+  EXPECT_LE(st.refused + st.ambiguous, std::max(1, st.n / 10));
+}
+
+// In CI with 40 scenes (seeds 5000-5039, about 1 s of CPU each); the 200 with
+//   SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.HeldOut*
+TEST(Field, HeldOutPartsAndCamera) {
+  // Parts whose size suits the camera's 235 x 176 mm view; their symmetry is found from the
+  // geometry, not declared (ezdxf_forms 20 is a plain rectangle: symmetric every way).
+  check_field("held-out parts and camera",
+              {{"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}},
+              field_holdout_camera(), 40, 5000);
+}
+
+// Parts and a camera no code or setting was tuned on (added at the end of round 4, after the
+// settings were fixed): a 5-megapixel camera (2448 x 2048, 0.12 mm/px from 1050 mm, tilted 2.8
+// deg, principal point off centre, milder barrel, stronger tangential distortion) and four
+// other parts of ../shared/data/dxf: d2g_Stir_1 (160 x 119 mm, 13 holes), ezdxf_forms 7 (200 x
+// 100 mm, 2 holes), 19 (a 72 x 33 rectangle) and 22 (a 38 x 18 rectangle). CI: 8 scenes; the
+// issue's 200 with SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.Unseen*
+TEST(Field, UnseenPartsAndCamera) {
+  check_field("unseen parts and camera",
+              {{"d2g_Stir_1.dxf", 0}, {"ezdxf_forms.dxf", 7}, {"ezdxf_forms.dxf", 19}, {"ezdxf_forms.dxf", 22}},
+              field_unseen_camera(), 8, 20000);
 }
 
 }  // namespace
