@@ -351,17 +351,17 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     // unit; what the offset and band unknowns absorb is already out of the top-left block. The
     // residuals cannot show it where the pose and those unknowns take it up.
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(res.pose.z()).toRotationMatrix();
-    std::vector<std::pair<std::pair<int, int>, VecU>> walls;  // (loop, primitive), sum of w J' side p
+    std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of w J' side p
+    for (size_t k = 0; k < part.loops.size(); ++k) g_wall[k].assign(part.loops[k].contour().size(), VecU::Zero());
     for (size_t i = 0; i < n; ++i) {
       if (!in[i]) continue;
       const double p = std::abs((R * match[i].away).dot(e.top[i] - e.foot[i]));
-      const std::pair<int, int> key(match[i].loop, match[i].cp.primitive);
-      auto it = std::find_if(walls.begin(), walls.end(), [&](const auto& wl) { return wl.first == key; });
-      if (it == walls.end()) it = walls.insert(walls.end(), {key, VecU::Zero()});
-      it->second += w[i] * J[i].transpose() * (-J[i](3) * p);  // J(3) = -side: dr / d(outward shift) = side
+      // J(3) = -side: dr / d(outward shift) = side.
+      g_wall[match[i].loop][match[i].cp.primitive] += w[i] * J[i].transpose() * (-J[i](3) * p);
     }
     MatU S = MatU::Zero();
-    for (const auto& wl : walls) S += wl.second * wl.second.transpose();
+    for (const auto& loop : g_wall)
+      for (const VecU& g : loop) S += g * g.transpose();
     res.P += o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
   }
   if (!e.d_extrinsics.empty()) {

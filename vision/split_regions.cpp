@@ -16,9 +16,12 @@ std::vector<Region> split_touching(const cv::Mat& mask, const cv::Rect& roi_in, 
   const int n = cv::connectedComponents(eroded, cores, 8, CV_32S);
   std::vector<Region> out;
   auto add = [&](const cv::Mat& piece) {
-    // Distance of every pixel to the clutter (the merged region's pixels outside this piece).
+    // Distance of every pixel to the clutter (the merged region's pixels outside this piece);
+    // none when nothing came apart.
+    const cv::Mat clutter = m & ~piece;
+    const bool has_clutter = cv::countNonZero(clutter) > 0;
     cv::Mat to_clutter;
-    cv::distanceTransform(~(m & ~piece), to_clutter, cv::DIST_L2, cv::DIST_MASK_5);
+    if (has_clutter) cv::distanceTransform(~clutter, to_clutter, cv::DIST_L2, cv::DIST_MASK_5);
     for (Region& r : regions_of(piece, min_area_px, min_hole_px)) {
       // The cut and its guard: outline points within guard_px of the clutter. The edge profile
       // there still reads the clutter's blurred edge, and an object that meets the part at a
@@ -26,7 +29,7 @@ std::vector<Region> split_touching(const cv::Mat& mask, const cv::Rect& roi_in, 
       const int n_out = static_cast<int>(r.outer.size());
       std::vector<char> cut(n_out, 0);
       bool any = false;
-      for (int i = 0; i < n_out; ++i) {
+      for (int i = 0; has_clutter && i < n_out; ++i) {
         cut[i] = to_clutter.at<float>(r.outer[i]) <= guard_px;
         any = any || cut[i];
       }
