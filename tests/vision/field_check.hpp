@@ -198,6 +198,36 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
 }
 
 
+// Parts of ../shared/data/dxf (file, part index) with their symmetries, found from the geometry.
+struct FieldParts {
+  std::vector<Part> parts;
+  std::vector<PartSymmetries> syms;
+};
+inline FieldParts field_parts(const std::vector<std::pair<const char*, int>>& files) {
+  FieldParts f;
+  for (const auto& [file, index] : files) {
+    f.parts.push_back(dxf_part(file, index));
+    f.syms.push_back(part_symmetries(f.parts.back()));
+  }
+  return f;
+}
+
+// The held-out check's parts: sizes that suit the held-out camera's 235 x 176 mm view
+// (ezdxf_forms 20 is a plain rectangle: symmetric every way).
+inline std::vector<std::pair<const char*, int>> held_out_files() {
+  return {{"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
+}
+
+// Scenes base .. base + count - 1, scene i of part i % parts, as the field check draws them
+// (SRAM_FIELD_ONLY=SEED locates that one alone, the draws of the others still made).
+inline void run_scenes(const FieldParts& f, const CameraModel& cam, int base, int count, FieldStats& st) {
+  std::mt19937 rng(2026 + (base - 5000));
+  for (int i = 0; i < count; ++i) {
+    const size_t k = i % f.parts.size();
+    run_one(f.parts[k], cam, rng, base + i, 0.2, st, false, &f.syms[k], true);
+  }
+}
+
 inline double nees_lo(int n) {  // 95% interval of the mean of n 3-dof NEES (Wilson-Hilferty)
   const double k = 3.0 * n, z = -1.959964;
   return k * std::pow(1 - 2 / (9 * k) + z * std::sqrt(2 / (9 * k)), 3) / n;

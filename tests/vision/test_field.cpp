@@ -99,22 +99,14 @@ TEST(Field, TableCalibrationOfTheHeldOutCameraIsHonest) {
 void check_field(const char* name, const std::vector<std::pair<const char*, int>>& files, const CameraModel& cam,
                  int total_default, int base_default) {
   const int total = std::getenv("SRAM_FIELD_POSES") ? std::atoi(std::getenv("SRAM_FIELD_POSES")) : total_default;
-  std::vector<Part> parts;
-  std::vector<PartSymmetries> syms;
-  for (const auto& [file, index] : files) {
-    parts.push_back(dxf_part(file, index));
-    syms.push_back(part_symmetries(parts.back()));
-    std::printf("%s part %d: mirror-symmetric %d, %zu rotation(s)\n", file, index, syms.back().mirror_symmetric,
-                syms.back().rotations_rad.size());
-  }
+  const FieldParts f = field_parts(files);
+  for (size_t k = 0; k < files.size(); ++k)
+    std::printf("%s part %d: mirror-symmetric %d, %zu rotation(s)\n", files[k].first, files[k].second,
+                f.syms[k].mirror_symmetric, f.syms[k].rotations_rad.size());
   // SRAM_FIELD_SEED: the first scene's seed (another base draws other scenes).
   const int base = std::getenv("SRAM_FIELD_SEED") ? std::atoi(std::getenv("SRAM_FIELD_SEED")) : base_default;
   FieldStats st;
-  std::mt19937 rng(2026 + (base - 5000));
-  for (int i = 0; i < total; ++i) {
-    const size_t k = i % parts.size();
-    run_one(parts[k], cam, rng, base + i, 0.2, st, false, &syms[k], true);
-  }
+  run_scenes(f, cam, base, total, st);
   print(name, st);
   // Every scene is accounted for (SRAM_FIELD_ONLY leaves the others out).
   EXPECT_EQ(st.located + st.ambiguous + st.refused + st.flipped_detected + st.wrong_unlocated, st.n);
@@ -135,11 +127,7 @@ void check_field(const char* name, const std::vector<std::pair<const char*, int>
 // In CI with 40 scenes (seeds 5000-5039, about 1 s of CPU each); the 200 with
 //   SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.HeldOut*
 TEST(Field, HeldOutPartsAndCamera) {
-  // Parts whose size suits the camera's 235 x 176 mm view; their symmetry is found from the
-  // geometry, not declared (ezdxf_forms 20 is a plain rectangle: symmetric every way).
-  check_field("held-out parts and camera",
-              {{"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}},
-              field_holdout_camera(), 40, 5000);
+  check_field("held-out parts and camera", held_out_files(), field_holdout_camera(), 40, 5000);
 }
 
 // Parts and a camera no code or setting was tuned on (added at the end of round 4, after the

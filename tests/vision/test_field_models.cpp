@@ -18,24 +18,31 @@ namespace {
 
 using namespace testparts;
 
+// Calls f(loop, primitive, s) at the middle of every piece of about 0.3 mm of every primitive
+// of the part's loops (outer first, then holes), s the primitive's parameter in [0, 1].
+template <class F>
+void for_each_outline_sample(const Part& part, F f) {
+  std::vector<const Loop*> loops{&part.outer};
+  for (const Loop& h : part.holes) loops.push_back(&h);
+  for (size_t l = 0; l < loops.size(); ++l)
+    for (const Primitive& p : *loops[l]) {
+      const int n = std::max(2, static_cast<int>(length(p) / 0.3));
+      for (int k = 0; k < n; ++k) f(static_cast<int>(l), p, (k + 0.5) / n);
+    }
+}
+
 // Edge points of `part` at `pose` (x, y, theta_rad), every primitive sampled every 0.3 mm, arcs
 // moved towards their centre by c / R (the half-level contour of a blurred arc: c = s^2 / 2).
 EdgeSet blurred_arcs(const Part& part, const Eigen::Vector3d& pose, double c) {
   EdgeSet e;
   e.eye_xy = Eigen::Vector2d(1e6, 1e6);
   const Eigen::Rotation2Dd R(pose.z());
-  std::vector<const Loop*> loops{&part.outer};
-  for (const Loop& h : part.holes) loops.push_back(&h);
-  for (size_t l = 0; l < loops.size(); ++l)
-    for (const Primitive& p : *loops[l]) {
-      const int n = std::max(2, static_cast<int>(length(p) / 0.3));
-      for (int k = 0; k < n; ++k) {
-        Eigen::Vector2d q = point_at(p, (k + 0.5) / n);
-        if (p.kind == Primitive::Kind::Arc) q += (c / p.radius) * (p.centre - q).normalized();
-        e.top.push_back(R * q + pose.head<2>());
-        e.loop_of.push_back(static_cast<int>(l));
-      }
-    }
+  for_each_outline_sample(part, [&](int loop, const Primitive& p, double s) {
+    Eigen::Vector2d q = point_at(p, s);
+    if (p.kind == Primitive::Kind::Arc) q += (c / p.radius) * (p.centre - q).normalized();
+    e.top.push_back(R * q + pose.head<2>());
+    e.loop_of.push_back(loop);
+  });
   return e;
 }
 
@@ -78,27 +85,20 @@ TEST(PoseFit, LitWallBandSaturates) {
   e.eye_xy = Eigen::Vector2d(-150, 250);  // the camera's foot off to one side: walls facing it vary in p
   const Eigen::Vector3d eye(e.eye_xy.x(), e.eye_xy.y(), 950.0);
   const double t = 5.0;
-  std::vector<const Loop*> loops{&part.outer};
-  for (const Loop& h : part.holes) loops.push_back(&h);
-  for (size_t l = 0; l < loops.size(); ++l)
-    for (const Primitive& p : *loops[l]) {
-      const int n = std::max(2, static_cast<int>(length(p) / 0.3));
-      for (int k = 0; k < n; ++k) {
-        const double s = (k + 0.5) / n;
-        const Eigen::Vector2d tg = tangent_at(p, s);
-        const Eigen::Vector2d away = R * Eigen::Vector2d(tg.y(), -tg.x());
-        const Eigen::Vector2d c = R * point_at(p, s) + truth.head<2>();
-        // The ray through the top edge point met with the table: the foot's image point.
-        const Eigen::Vector3d top3(c.x(), c.y(), t);
-        const Eigen::Vector3d d = top3 - eye;
-        const Eigen::Vector2d foot = (eye - d * (eye.z() / d.z())).head<2>();
-        const bool facing = away.dot(e.eye_xy - c) > 0;
-        const double width = facing ? std::max(0.0, away.dot(c - foot)) : 0.0;
-        e.top.push_back(c + away * (band * B * std::tanh(width / B)));
-        e.foot.push_back(foot + away * (band * B * std::tanh(width / B)));
-        e.loop_of.push_back(static_cast<int>(l));
-      }
-    }
+  for_each_outline_sample(part, [&](int loop, const Primitive& p, double s) {
+    const Eigen::Vector2d tg = tangent_at(p, s);
+    const Eigen::Vector2d away = R * Eigen::Vector2d(tg.y(), -tg.x());
+    const Eigen::Vector2d c = R * point_at(p, s) + truth.head<2>();
+    // The ray through the top edge point met with the table: the foot's image point.
+    const Eigen::Vector3d top3(c.x(), c.y(), t);
+    const Eigen::Vector3d d = top3 - eye;
+    const Eigen::Vector2d foot = (eye - d * (eye.z() / d.z())).head<2>();
+    const bool facing = away.dot(e.eye_xy - c) > 0;
+    const double width = facing ? std::max(0.0, away.dot(c - foot)) : 0.0;
+    e.top.push_back(c + away * (band * B * std::tanh(width / B)));
+    e.foot.push_back(foot + away * (band * B * std::tanh(width / B)));
+    e.loop_of.push_back(loop);
+  });
   e.band_saturation_mm = B;
   const FitResult f = fit_pose(index, e, truth, FitOptions{});
   EXPECT_NEAR(f.band, band, 1e-3);
@@ -181,22 +181,12 @@ TEST(PartSymmetry, CoveringPoseOfTheTurnedOverOutline) {
 }
 
 // One scene of the held-out check's run from `base` (SRAM_FIELD_SEED), as that run draws it.
-FieldStats one_scene(unsigned base, unsigned seed) {
-  const std::vector<std::pair<const char*, int>> files = {
-      {"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
-  std::vector<Part> parts;
-  std::vector<PartSymmetries> syms;
-  for (const auto& [file, index] : files) {
-    parts.push_back(dxf_part(file, index));
-    syms.push_back(part_symmetries(parts.back()));
-  }
-  const CameraModel cam = field_holdout_camera();
+FieldStats one_scene(const FieldParts& parts, unsigned base, unsigned seed) {
   const char* before = std::getenv("SRAM_FIELD_ONLY");
   const std::string saved = before ? before : "";
   setenv("SRAM_FIELD_ONLY", std::to_string(seed).c_str(), 1);
   FieldStats st;
-  std::mt19937 rng(2026 + (base - 5000));
-  for (unsigned s = base; s <= seed; ++s) run_one(parts[(s - base) % 4], cam, rng, s, 0.2, st, false, &syms[(s - base) % 4], true);
+  run_scenes(parts, field_holdout_camera(), base, seed - base + 1, st);
   if (before) setenv("SRAM_FIELD_ONLY", saved.c_str(), 1);
   else unsetenv("SRAM_FIELD_ONLY");
   return st;
@@ -209,8 +199,9 @@ FieldStats one_scene(unsigned base, unsigned seed) {
 // the whole outline, mirror_symmetric was missed), 6028 (a screw and a disc on a corner inside
 // the area tolerance turned the principal axes by 15 deg; the ring of starts after the refusal).
 TEST(Field, DevelopmentScenesOnceRefusedAreLocated) {
+  const FieldParts parts = field_parts(held_out_files());
   for (const unsigned seed : {6002u, 6023u, 6028u}) {
-    const FieldStats st = one_scene(6000, seed);
+    const FieldStats st = one_scene(parts, 6000, seed);
     EXPECT_EQ(st.n, 1) << seed;
     EXPECT_EQ(st.located, 1) << seed;
     EXPECT_EQ(st.wrong, 0) << seed;
@@ -224,8 +215,9 @@ TEST(Field, DevelopmentScenesOnceRefusedAreLocated) {
 // rounds. With three rounds the last refit's pose left 37 inliers beyond the limit (fit rms /
 // edge noise 2.71 and 2.65); the rounds now go on until the inliers settle.
 TEST(Field, RejectionRoundsGoOnUntilTheInliersSettle) {
+  const FieldParts parts = field_parts(held_out_files());
   for (const unsigned seed : {8139u, 8195u}) {
-    const FieldStats st = one_scene(8000, seed);
+    const FieldStats st = one_scene(parts, 8000, seed);
     EXPECT_EQ(st.n, 1) << seed;
     EXPECT_EQ(st.located, 1) << seed;
     EXPECT_EQ(st.wrong, 0) << seed;
