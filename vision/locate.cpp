@@ -47,6 +47,23 @@ struct Fitted {
   bool passes = false;  // the fit passes the quality test
 };
 
+// A fit of the turned-over face of a mirror-symmetric part as the drawn face's: its pose mapped
+// by Q -> Q M^-1 (mirror_map M: the turned-over drawing's placement covering the drawn one), P
+// and the extrinsics derivative through that map's Jacobian; the residuals are the same.
+FitResult mapped_to_drawn(const FitResult& m, const Eigen::Vector3d& mirror_map) {
+  FitResult d = m;
+  const Eigen::Vector3d inv = inverse_pose(mirror_map);
+  d.pose = compose_poses(m.pose, inv);
+  // t_d = R(theta) t_inv + t, theta_d = theta + theta_inv.
+  const Eigen::Vector2d rt = Eigen::Rotation2Dd(m.pose.z()) * inv.head<2>();
+  Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+  J(0, 2) = -rt.y();
+  J(1, 2) = rt.x();
+  d.P = J * m.P * J.transpose();
+  d.d_pose_d_extrinsics = J * m.d_pose_d_extrinsics;
+  return d;
+}
+
 // "" when the fit passes the quality test, else the reason.
 std::string quality_failure(const FitResult& f, const LocateOptions& o, double gsd, double radius_mm) {
   if (f.sigma_mm > o.max_sigma_px * gsd)
@@ -146,7 +163,8 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   // Part-sized regions (area measured on the top face's plane, so tilt and distortion do not
   // matter). Clutter touching the part merges with it into a larger region: such regions are
   // eroded by a growing radius and split along their necks until a part-sized piece stands alone
-  // (split_regions.hpp; an opening cannot part two shapes in contact).
+  // (split_regions.hpp; an opening cannot part two shapes in contact). Up to 33 px: a disc
+  // pressed against a small part's side at 0.12 mm/px (seeds 20003, 20023, 20075) needed 24-33.
   std::vector<Region> regions = seg.regions;
   std::vector<const Region*> whole;
   std::vector<AreaMoments> whole_m;
@@ -157,7 +175,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   // far nearer the part than the merged region's (|area ratio - 1|, moments).
   std::vector<std::pair<double, AreaMoments>> near_pieces;
   bool cut = false;
-  for (const double radius : {0.0, 3.0, 5.0, 8.0, 12.0, 17.0}) {
+  for (const double radius : {0.0, 3.0, 5.0, 8.0, 12.0, 17.0, 24.0, 33.0}) {
     if (radius > 0) {
       if (merged_regions.empty()) break;
       regions.clear();
@@ -323,19 +341,39 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   mcad.second(0, 1) = mcad.second(1, 0) = -cad.second(0, 1);
   // A mirror-symmetric part: the turned-over drawing's placement M covering the drawn one (at
   // the identity); then any fit of one face maps to the other's (Q -> Q M^-1). Found only when
-  // the drawn face fails (a fit per start over the whole outline: too slow for every locate).
-  Eigen::Vector3d mirror_map = Eigen::Vector3d::Zero();
+  // the drawn face fails or the turned-over one fits clearly better elsewhere (a fit per start
+  // over the whole outline: too slow for every locate).
   std::vector<Fitted> fits = fit_face(index, cad, {}, true);
-  if (o.try_mirrored && !fits[0].passes &&
-      covering_pose(part, index, flipped_part, mindex, coarse_candidates(mcad, cad, o.ring), o.same_placement_mm,
-                    &mirror_map)) {
-    // The drawn face fails: where the turned-over one fits (a mirror-symmetric part whose drawn
-    // fits all went astray among touching clutter: seed 6002), the drawn face again from that
-    // fit's pose mapped back. Whichever face then fits is judged below as always.
-    const std::vector<Fitted> mf = fit_face(mindex, mcad, {}, true);
-    if (quality_failure(mf[0].fit, o, gsd, mindex.radius_mm).empty()) {
-      std::vector<Fitted> again = fit_face(index, cad, {compose_poses(mf[0].fit.pose, inverse_pose(mirror_map))}, true);
-      if (quality_failure(again[0].fit, o, gsd, index.radius_mm).empty()) fits = std::move(again);
+  // The turned-over face's fallbacks only where the drawn face fails (an upside-down part).
+  std::vector<Fitted> mfits;
+  if (o.try_mirrored) mfits = fit_face(mindex, mcad, {}, !fits[0].passes);
+  auto clearly_better = [&](const FitResult& m, const FitResult& d) {
+    return m.coverage > d.coverage + o.flip_coverage_margin || m.sigma_mm < o.flip_sigma_ratio * d.sigma_mm;
+  };
+  if (o.try_mirrored && mfits[0].passes &&
+      (!fits[0].passes || (clearly_better(mfits[0].fit, fits[0].fit) &&
+                           !same_placement(flipped_part, mindex, mfits[0].fit.pose, part, index, fits[0].fit.pose,
+                                           o.same_placement_mm)))) {
+    Eigen::Vector3d mirror_map = Eigen::Vector3d::Zero();
+    if (covering_pose(part, index, flipped_part, mindex, coarse_candidates(mcad, cad, o.ring), o.same_placement_mm,
+                      &mirror_map)) {
+      // The turned-over face fits where the drawn one went astray among touching clutter (seed
+      // 6002), or fits clearly better (a rectangle's drawn fits on the wrong sides of a disc:
+      // seed 20078): the part is mirror-symmetric, so the drawn face again from that fit's pose
+      // mapped back. Whichever face then fits is judged below as always.
+      std::vector<Fitted> again = fit_face(index, cad, {compose_poses(mfits[0].fit.pose, inverse_pose(mirror_map))}, true);
+      if (again[0].passes && (!fits[0].passes || !clearly_better(mfits[0].fit, again[0].fit))) {
+        fits = std::move(again);
+      } else {
+        // The drawn face's fits still fall short of the turned-over one's from the same pose: a
+        // rectangle's wall band nearly trades with its position, so fits of the same outline
+        // drawn from another corner can part along that direction (seed 20078, before vertices
+        // took the bisector as `away`: 85% of the outline against 98%). Being the same outline,
+        // the turned-over fit mapped back is the drawn face's pose.
+        Fitted mapped = mfits[0];
+        mapped.fit = mapped_to_drawn(mfits[0].fit, mirror_map);
+        fits.insert(fits.begin(), std::move(mapped));
+      }
     }
   }
   LocateResult res;
@@ -365,6 +403,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   dg.correlation_inflation = best.fit.correlation_inflation;
   dg.opening_px = opening;
   dg.offset_mm = best.fit.offset_mm;
+  dg.band = best.fit.band;
   dg.scale = best.fit.scale;
   dg.clutter_touching = touching || opening > 0;
   res.pose = Eigen::Vector3d(best.fit.pose.x(), best.fit.pose.y(), best.fit.pose.z() * kDeg);
@@ -372,15 +411,11 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   std::string failure = quality_failure(best.fit, o, gsd, index.radius_mm);
   if (!failure.empty() && touching) failure += " (the part touches other objects in view)";
   if (o.try_mirrored) {
-    // The turned-over face's fallbacks only where the drawn face fails (an upside-down part);
-    // else its region starts decide "clearly better" and mirror_symmetric, as before.
-    const std::vector<Fitted> mf = fit_face(mindex, mcad, {}, !failure.empty());
-    const FitResult& m = mf[0].fit;
+    const FitResult& m = mfits[0].fit;
     dg.mirrored_sigma_mm = m.sigma_mm;
     dg.mirrored_coverage = m.coverage;
     const bool m_ok = quality_failure(m, o, gsd, mindex.radius_mm).empty();
-    const bool m_better = m.coverage > best.fit.coverage + o.flip_coverage_margin ||
-                          m.sigma_mm < o.flip_sigma_ratio * best.fit.sigma_mm;
+    const bool m_better = clearly_better(m, best.fit);
     // The turned-over drawing at its fit lying where the drawn one lies: a mirror-symmetric part.
     dg.mirror_symmetric = same_placement(flipped_part, mindex, m.pose, part, index, best.fit.pose, o.same_placement_mm);
     if (m_ok && !dg.mirror_symmetric && (!failure.empty() || m_better)) {

@@ -88,6 +88,7 @@ struct LocateDiagnostics {
   double coverage = 0;          // fraction of the outline matched by inliers
   double correlation_inflation = 1;  // sandwich / white-noise variance: the residuals' structure
   double offset_mm = 0;         // uniform outward offset of the seen edges (fit unknown)
+  double band = 0;              // share of a lit facing wall's band in the seen edge (fit unknown)
   double scale = 0;             // the outline's fitted scale - 1 (fit unknown: camera height, thickness)
   bool clutter_touching = false; // other objects touch the part (split off, or left to the robust fit)
   double opening_px = 0;        // radius of the erosion that split touching clutter off the part (0: none)

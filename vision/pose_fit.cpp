@@ -135,16 +135,27 @@ Match closest_on(const PartIndex& part, const Vec2& q, bool use_grid) {
     m.cp = h.cp;
     m.loop = h.loop;
     m.away = h.away;
-    return m;
   } else {
     m.cp = part.loops[0].closest_point(q);
     for (size_t k = 1; k < part.loops.size(); ++k) {
       ClosestPoint c = part.loops[k].closest_point(q);
       if (c.distance < m.cp.distance) m.cp = c, m.loop = static_cast<int>(k);
     }
+    const Vec2 t = tangent_at(part.loops[m.loop].contour()[m.cp.primitive], m.cp.s);
+    m.away = Vec2(t.y(), -t.x());
   }
-  const Vec2 t = tangent_at(part.loops[m.loop].contour()[m.cp.primitive], m.cp.s);
-  m.away = Vec2(t.y(), -t.x());
+  if (m.cp.feature.kind == Feature::Kind::Point) {
+    // At a vertex, away from the material along the bisector of the two pieces that meet there,
+    // not the normal of whichever piece the search returned: that one depends on where the loop
+    // starts, so the same outline drawn from another corner (a rectangle and its turned-over
+    // drawing) fitted otherwise from the same pose (seed 20078).
+    const Loop& loop = part.loops[m.loop].contour();
+    const size_t n = loop.size(), k = static_cast<size_t>(m.cp.primitive);
+    const bool at_start = m.cp.s < 0.5;
+    const Vec2 t = tangent_at(loop[at_start ? (k + n - 1) % n : (k + 1) % n], at_start ? 1.0 : 0.0);
+    const Vec2 b = m.away + Vec2(t.y(), -t.x());
+    if (b.norm() > 1e-6) m.away = b.normalized();
+  }
   return m;
 }
 
@@ -267,8 +278,25 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
         H += w[i] * J[i].transpose() * J[i];
         g += w[i] * J[i].transpose() * r[i];
       }
-      const VecU d = -H.ldlt().solve(g);
+      VecU d = -H.ldlt().solve(g);
+      if (banded && (band + d(4) < o.band_min || band + d(4) > o.band_max)) {
+        // The band's share leaves its physical range: the step with the share held at the bound
+        // it crossed (the others solved given that share), as a bounded least squares would.
+        const double d4 = std::clamp(band + d(4), o.band_min, o.band_max) - band;
+        MatU Hb = H;
+        VecU gb = g + H.col(4) * d4;
+        Hb.row(4).setZero();
+        Hb.col(4).setZero();
+        Hb(4, 4) = 1;
+        gb(4) = 0;
+        d = -Hb.ldlt().solve(gb);
+        d(4) = d4;
+      }
       if (!d.allFinite()) return false;
+      // A step beyond the part's own size is no Gauss-Newton step near a solution (a nearly
+      // singular system among clutter): shortened to it, the fit goes on from there.
+      const double step = std::max(d.head<2>().norm() / std::max(part.radius_mm, 1.0), std::abs(d.z()));
+      if (step > 0.5) d *= 0.5 / step;
       res.pose += d.head<3>();
       offset += d(3);
       band += d(4);

@@ -78,6 +78,14 @@ struct FitOptions {
   /// (seeds 5000-5199, 8000-8199) the mean NEES of thick parts (t > 3 mm) was 3.0-4.2 without it
   /// against 2.1-2.9 for thin ones; with it and edge_bias_px 0.015, every class 2.4-3.4 (README).
   double parallax_error = 0.015;
+  /// The lit wall band's share of the seen edge is (wall - table) / (top - table) of their
+  /// levels for a wall between the two, so in [0, 1]; the fit keeps it within these bounds (a
+  /// quarter of slack for the tanh saturation model; the development sets' located scenes fit
+  /// -0.21..0.54). Unbounded, a rectangle's share trades with its position and offset (extra
+  /// outward offset on the two facing sides is a shift plus a uniform offset): among clutter the
+  /// fit went to 2.06 and 0.15 mm off (seed 20146), to -2.3 and 53.7 from a good pose.
+  double band_min = -0.25;
+  double band_max = 1.25;
 };
 
 /// Edge points of one image on the table: `top[i]` the ray of edge point i met with the plane of

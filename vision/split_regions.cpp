@@ -53,7 +53,12 @@ std::vector<Region> split_touching(const cv::Mat& mask, const cv::Rect& roi_in, 
   cv::distanceTransform(eroded == 0, dist, nearest, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_CCOMP);
   double top = 0;
   cv::minMaxLoc(nearest, nullptr, &top);
-  for (int label = 1; label <= static_cast<int>(top); ++label) add((nearest == label) & m);
+  // Pixels farther from every core than a corner of the part itself lies from its own (a
+  // right-angled corner sqrt(2) r from the eroded core; 1.5 r + 2 px) belonged to an object the
+  // erosion took whole (a washer's ring, a screw): they go to no piece, else the nearest piece
+  // takes them and its area and outline are the part's and the ring's (seed 20027).
+  const cv::Mat kept = dist <= 1.5 * erode_radius_px + 2.0;
+  for (int label = 1; label <= static_cast<int>(top); ++label) add((nearest == label) & m & kept);
   return out;
 }
 

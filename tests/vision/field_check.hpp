@@ -24,7 +24,7 @@ namespace sram::testparts {
 struct FieldStats {
   int n = 0, located = 0, refused = 0, flipped_expected = 0, flipped_detected = 0, wrong = 0;
   int ambiguous = 0;  // ambiguous results that offer the true pose among their candidates
-  int wrong_unlocated = 0;   // of `wrong`: upside-down parts located as a pose, ambiguous results without the truth
+  int wrong_unlocated = 0;   // of `wrong`: upside-down parts located as a pose, ambiguous results without the truth, false "flipped"
   int turned_symmetric = 0;  // of `located`: upside-down mirror-symmetric parts (the same job), scored as the rest
   int turned_symmetric_unflagged = 0;  // of those: located without LocateDiagnostics::mirror_symmetric
   double max_xy = 0, max_th = 0, nees_sum = 0, max_resid_ratio = 0, sum_resid_ratio = 0;
@@ -160,11 +160,12 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     st.max_th = std::max(st.max_th, std::abs(e.z()));
     st.nees_sum += e.dot(r.P.ldlt().solve(e));
     if (std::getenv("SRAM_FIELD_VERBOSE"))
-      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f\n", seed,
+      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f offset %.3f px band %.2f inliers %.2f coverage %.2f\n", seed,
                   so.upside_down ? " (turned over)" : "", r.diagnostics.area_ratio, so.light == SceneOptions::Light::Back ? "back" : "front", so.thickness_mm,
                   e.dot(r.P.ldlt().solve(e)), r.diagnostics.rms_mm / tr.edge_sigma_mm, r.diagnostics.clutter_touching,
                   r.diagnostics.opening_px, std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2)), e.x(), e.y(), e.z(),
-                  e_image.x(), e_image.y(), e_image.z(), nees_image);
+                  e_image.x(), e_image.y(), e_image.z(), nees_image, r.diagnostics.offset_mm / r.diagnostics.mm_per_px,
+                  r.diagnostics.band, r.diagnostics.inlier_fraction, r.diagnostics.coverage);
     const double ratio = r.diagnostics.rms_mm / std::max(tr.edge_sigma_mm, 1e-9);
     st.max_resid_ratio = std::max(st.max_resid_ratio, ratio);
     st.sum_resid_ratio += ratio;
@@ -182,6 +183,14 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   } catch (const LocateRefused& ex) {
     if (ex.result().flipped() && so.upside_down && asymmetric) {
       ++st.flipped_detected;
+      return;
+    }
+    if (ex.result().flipped()) {
+      // "Turn it over" for a part that lies the right way up, or for a mirror-symmetric one
+      // (the same job either way): a wrong answer, not a refusal.
+      ++st.wrong, ++st.wrong_unlocated;
+      ADD_FAILURE() << "reported upside down, seed " << seed << (so.upside_down ? " (a mirror-symmetric part turned over)" : "")
+                    << ": " << ex.what();
       return;
     }
     ++st.refused;
@@ -216,6 +225,11 @@ inline FieldParts field_parts(const std::vector<std::pair<const char*, int>>& fi
 // (ezdxf_forms 20 is a plain rectangle: symmetric every way).
 inline std::vector<std::pair<const char*, int>> held_out_files() {
   return {{"d2g_Wiele.dxf", 0}, {"d2g_1.dxf", 0}, {"d2g_fraesen_test_02_2004.dxf", 2}, {"ezdxf_forms.dxf", 20}};
+}
+
+// The first unseen set's parts (Field.UnseenPartsAndCamera, seen by field_unseen_camera()).
+inline std::vector<std::pair<const char*, int>> unseen_files() {
+  return {{"d2g_Stir_1.dxf", 0}, {"ezdxf_forms.dxf", 7}, {"ezdxf_forms.dxf", 19}, {"ezdxf_forms.dxf", 22}};
 }
 
 // Scenes base .. base + count - 1, scene i of part i % parts, as the field check draws them

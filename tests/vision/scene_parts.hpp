@@ -85,6 +85,17 @@ inline CameraModel field_unseen_camera() {
   return c;
 }
 
+// A second camera for parts no setting was tuned on (Field.SecondUnseenPartsAndCamera, added in
+// round 10 after that round's settings were fixed): 2592 x 1944, 0.15 mm/px from 800 mm (more
+// perspective: a thick part's walls show more), 7.6 deg off vertical, principal point off centre,
+// pincushion rather than barrel distortion.
+inline CameraModel field_second_unseen_camera() {
+  CameraModel c = look_at_camera(2592, 1944, {0, -120, 800}, {80, -50}, 0.15, {0.03, -0.01, 0.0005, -0.0006, 0.0});
+  c.K(0, 2) += 11.0;
+  c.K(1, 2) -= 7.5;
+  return c;
+}
+
 // The table calibration board of the held-out camera: 9 x 6 inner corners, 20 mm squares
 // (200 x 140 mm, the white paper around it the table's), lying on the table.
 inline cv::Size field_board() { return {9, 6}; }

@@ -72,15 +72,10 @@ TEST(PoseFit, BlurredArcsAreSeenTowardsTheirCentre) {
   EXPECT_GT(fit_pose(index, blurred_arcs(part, truth, c), truth, off).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
 }
 
-// A lit facing wall: the top edge seen band * B tanh(p / B) outward, p the band's width (top
-// minus foot along the outline's away normal). With EdgeSet::band_saturation_mm = B the fit
-// finds the band share and the pose; taking the pull as linear in p (B = 0) leaves a residual.
-TEST(PoseFit, LitWallBandSaturates) {
-  const Part part = bracket();
-  const PartIndex index(part);
-  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+// Edge points of a part at `truth` whose walls facing the camera are seen band * B tanh(p / B)
+// outward, p the band's width (top minus foot along the outline's away normal), t = 5 mm.
+EdgeSet lit_wall_edges(const Part& part, const Eigen::Vector3d& truth, double band, double B) {
   const Eigen::Rotation2Dd R(truth.z());
-  const double band = 0.3, B = 0.4;
   EdgeSet e;
   e.eye_xy = Eigen::Vector2d(-150, 250);  // the camera's foot off to one side: walls facing it vary in p
   const Eigen::Vector3d eye(e.eye_xy.x(), e.eye_xy.y(), 950.0);
@@ -100,6 +95,17 @@ TEST(PoseFit, LitWallBandSaturates) {
     e.loop_of.push_back(loop);
   });
   e.band_saturation_mm = B;
+  return e;
+}
+
+// A lit facing wall: with EdgeSet::band_saturation_mm = B the fit finds the band share and the
+// pose; taking the pull as linear in p (B = 0) leaves a residual.
+TEST(PoseFit, LitWallBandSaturates) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+  const double band = 0.3, B = 0.4;
+  const EdgeSet e = lit_wall_edges(part, truth, band, B);
   const FitResult f = fit_pose(index, e, truth, FitOptions{});
   EXPECT_NEAR(f.band, band, 1e-3);
   EXPECT_NEAR(f.pose.x(), truth.x(), 1e-4);
@@ -108,6 +114,25 @@ TEST(PoseFit, LitWallBandSaturates) {
   EdgeSet linear = e;
   linear.band_saturation_mm = 0;
   EXPECT_GT(fit_pose(index, linear, truth, FitOptions{}).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
+}
+
+// The band's share is bounded (FitOptions::band_min, band_max): edges seen as if the share were
+// 2 (no wall between the table's and the top's levels does that) leave the fit at the bound
+// 1.25, the rest a residual; with the bound raised to 3 the same points give 2 back exactly.
+TEST(PoseFit, LitWallBandShareStaysInItsRange) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+  const EdgeSet e = lit_wall_edges(part, truth, 2.0, 0.4);
+  const FitResult bounded = fit_pose(index, e, truth, FitOptions{});
+  EXPECT_DOUBLE_EQ(bounded.band, FitOptions{}.band_max);
+  EXPECT_GT(bounded.rms_mm, 1e-3);
+  FitOptions wide;
+  wide.band_max = 3.0;
+  const FitResult f = fit_pose(index, e, truth, wide);
+  EXPECT_NEAR(f.band, 2.0, 1e-3);
+  EXPECT_NEAR(f.pose.x(), truth.x(), 1e-4);
+  EXPECT_LT(f.rms_mm, 1e-4);
 }
 
 // The thick part's model error (FitOptions::parallax_error k): an error k p common to each wall,
@@ -181,12 +206,12 @@ TEST(PartSymmetry, CoveringPoseOfTheTurnedOverOutline) {
 }
 
 // One scene of the held-out check's run from `base` (SRAM_FIELD_SEED), as that run draws it.
-FieldStats one_scene(const FieldParts& parts, unsigned base, unsigned seed) {
+FieldStats one_scene(const FieldParts& parts, unsigned base, unsigned seed, const CameraModel& cam = field_holdout_camera()) {
   const char* before = std::getenv("SRAM_FIELD_ONLY");
   const std::string saved = before ? before : "";
   setenv("SRAM_FIELD_ONLY", std::to_string(seed).c_str(), 1);
   FieldStats st;
-  run_scenes(parts, field_holdout_camera(), base, seed - base + 1, st);
+  run_scenes(parts, cam, base, seed - base + 1, st);
   if (before) setenv("SRAM_FIELD_ONLY", saved.c_str(), 1);
   else unsetenv("SRAM_FIELD_ONLY");
   return st;
@@ -222,6 +247,24 @@ TEST(Field, RejectionRoundsGoOnUntilTheInliersSettle) {
     EXPECT_EQ(st.located, 1) << seed;
     EXPECT_EQ(st.wrong, 0) << seed;
     EXPECT_LE(st.max_resid_ratio, 1.3) << seed;
+  }
+}
+
+// Scenes of the first unseen set (SRAM_FIELD_SEED=20000) that were wrong or refused in round
+// 9 and are located now: 20146 (a 72 x 33 rectangle among clutter in front light, 0.15 mm off at
+// NEES 1454: the wall band's share went to 2.06, traded with the position; now bounded), 20078
+// (the same rectangle reported upside down: its drawn face's fits fell short of the turned-over
+// one's from the same pose; a mirror-symmetric part is never "flipped" now), 20023 (the 38 x 18
+// rectangle with a disc pressed against it: erosions up to 24 px) and 20123 (with a washer
+// against it: its ring, taken whole by the erosion, went to the rectangle's piece).
+TEST(Field, UnseenScenesOnceWrongOrRefusedAreLocated) {
+  const FieldParts parts = field_parts(unseen_files());
+  for (const unsigned seed : {20146u, 20078u, 20023u, 20123u}) {
+    const FieldStats st = one_scene(parts, 20000, seed, field_unseen_camera());
+    EXPECT_EQ(st.n, 1) << seed;
+    EXPECT_EQ(st.located, 1) << seed;
+    EXPECT_EQ(st.wrong, 0) << seed;
+    EXPECT_LE(st.max_xy, 0.02) << seed;
   }
 }
 

@@ -89,7 +89,10 @@ Outcome locate(const cv::Mat& img, const Part& part, const CameraModel& cam, Loc
     out = {r.status, r.pose, r.diagnostics.sigma_edge_mm, r.diagnostics.coverage, r.candidates.size()};
   } catch (const LocateRefused& e) {
     const LocateResult& r = e.result();
-    out = {r.status, r.pose, r.diagnostics.sigma_edge_mm, r.diagnostics.coverage, 0};
+    // Upside down: the turned-over face's fit is the answer (the drawn face's best is a failed
+    // fit, and which of the failed fits ranks first is no property of the paths).
+    if (r.flipped()) out = {r.status, r.pose, r.diagnostics.mirrored_sigma_mm, r.diagnostics.mirrored_coverage, 0};
+    else out = {r.status, r.pose, r.diagnostics.sigma_edge_mm, r.diagnostics.coverage, 0};
   } catch (const InputError& e) {
     out.status = e.what();
   }

@@ -39,6 +39,25 @@ TEST(SplitTouching, RectangleAndDiscComeApartAlongTheNeck) {
   EXPECT_FALSE(rect.touches_border);
 }
 
+// A washer (a ring 16 px wide) resting on the rectangle's top edge as well: the erosion of 16
+// takes the ring whole, and its pixels, far from every core, go to no piece. Given to the
+// nearest core instead (as before round 10) they made the rectangle's piece 9% too large (its
+// area 2211 px of the rectangle's 24000); a sliver within 1.5 r + 2 px of the rectangle's core
+// stays with it (about 1.6%).
+TEST(SplitTouching, ARingTheErosionTakesWholeGoesToNoPiece) {
+  cv::Mat m = rectangle_and_disc();
+  cv::circle(m, cv::Point(150, 80 - 30 + 2), 30, cv::Scalar(255), cv::FILLED);
+  cv::circle(m, cv::Point(150, 80 - 30 + 2), 14, cv::Scalar(0), cv::FILLED);
+  cv::rectangle(m, cv::Rect(50, 80, 200, 120), cv::Scalar(255), cv::FILLED);
+  const std::vector<Region> pieces = split_touching(m, cv::Rect(0, 0, m.cols, m.rows), 16, 500, 10);
+  ASSERT_EQ(pieces.size(), 2u);
+  const Region& rect = pieces[0].area_px > pieces[1].area_px ? pieces[0] : pieces[1];
+  EXPECT_NEAR(rect.area_px, 200.0 * 120.0, 0.03 * 200 * 120);
+  EXPECT_GT(rect.area_px, 200.0 * 120.0 * 0.99);
+  // The ring reaches 58 px above the rectangle (y = 22); the piece at most 20 (the sliver).
+  for (const cv::Point& p : rect.outer) EXPECT_GE(p.y, 80 - 20) << p;
+}
+
 TEST(SplitTouching, AnErosionThatPartsNothingGivesTheRegionBack) {
   const cv::Mat m = rectangle_and_disc();
   const std::vector<Region> pieces = split_touching(m, cv::Rect(0, 0, m.cols, m.rows), 3, 500, 10);
