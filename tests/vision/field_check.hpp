@@ -196,9 +196,11 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     ++st.refused;
     ++st.causes[ex.result().status + ": " + std::string(ex.what()).substr(0, 90)];
     if (std::getenv("SRAM_FIELD_VERBOSE"))
-      std::printf("seed %u refused: %s (truth %.3f %.3f %.3f%s, light %s, t %.1f; fit %.3f %.3f %.3f)\n", seed, ex.what(), truth.x(),
+      std::printf("seed %u refused: %s (truth %.3f %.3f %.3f%s, light %s, t %.1f; fit %.3f %.3f %.3f; angle 1-sigma from the image %.4f, "
+                  "the calibration %.4f deg)\n", seed, ex.what(), truth.x(),
                   truth.y(), truth.z(), so.upside_down ? " turned over" : "", so.light == SceneOptions::Light::Back ? "back" : "front",
-                  so.thickness_mm, ex.result().pose.x(), ex.result().pose.y(), ex.result().pose.z());
+                  so.thickness_mm, ex.result().pose.x(), ex.result().pose.y(), ex.result().pose.z(),
+                  std::sqrt(ex.result().diagnostics.P_image(2, 2)), std::sqrt(ex.result().diagnostics.P_calibration(2, 2)));
   } catch (const InputError& ex) {
     ++st.refused;
     ++st.causes[std::string(ex.what()).substr(0, 90)];

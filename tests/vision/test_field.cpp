@@ -121,8 +121,8 @@ void check_field(const char* name, const std::vector<std::pair<const char*, int>
     EXPECT_LT(st.nees_sum / st.located, nees_hi(st.located));
   }
   // Refusals and ambiguities name their cause or offer the truth, and stay few: at most 10%,
-  // a rate asserted from 40 scenes on as the NEES is (CI's 8-scene runs of the unseen sets would
-  // fail it on 2 refusals in 8 when the 200-scene set refuses 5%).
+  // a rate asserted from 40 scenes on as the NEES is (in CI's 8-scene runs of the unseen sets
+  // one scene is 12.5%: the second set's first 8 hold 2 refusals of its 28 x 26 mm rectangle).
   if (st.n >= 40) EXPECT_LE(st.refused + st.ambiguous, st.n / 10);
 }
 
