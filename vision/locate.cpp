@@ -361,7 +361,9 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
       // 6002), or fits clearly better (a rectangle's drawn fits on the wrong sides of a disc:
       // seed 20078): the part is mirror-symmetric, so the drawn face again from that fit's pose
       // mapped back. Whichever face then fits is judged below as always.
-      std::vector<Fitted> again = fit_face(index, cad, {compose_poses(mfits[0].fit.pose, inverse_pose(mirror_map))}, true);
+      Fitted mapped = mfits[0];
+      mapped.fit = mapped_to_drawn(mfits[0].fit, mirror_map);
+      std::vector<Fitted> again = fit_face(index, cad, {mapped.fit.pose}, true);
       if (again[0].passes && (!fits[0].passes || !clearly_better(mfits[0].fit, again[0].fit))) {
         fits = std::move(again);
       } else {
@@ -370,8 +372,6 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
         // drawn from another corner can part along that direction (seed 20078, before vertices
         // took the bisector as `away`: 85% of the outline against 98%). Being the same outline,
         // the turned-over fit mapped back is the drawn face's pose.
-        Fitted mapped = mfits[0];
-        mapped.fit = mapped_to_drawn(mfits[0].fit, mirror_map);
         fits.insert(fits.begin(), std::move(mapped));
       }
     }
@@ -414,7 +414,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
     const FitResult& m = mfits[0].fit;
     dg.mirrored_sigma_mm = m.sigma_mm;
     dg.mirrored_coverage = m.coverage;
-    const bool m_ok = quality_failure(m, o, gsd, mindex.radius_mm).empty();
+    const bool m_ok = mfits[0].passes;  // fit_candidates' quality test on the turned-over face
     const bool m_better = clearly_better(m, best.fit);
     // The turned-over drawing at its fit lying where the drawn one lies: a mirror-symmetric part.
     dg.mirror_symmetric = same_placement(flipped_part, mindex, m.pose, part, index, best.fit.pose, o.same_placement_mm);

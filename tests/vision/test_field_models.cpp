@@ -205,7 +205,8 @@ TEST(PartSymmetry, CoveringPoseOfTheTurnedOverOutline) {
   }
 }
 
-// One scene of the held-out check's run from `base` (SRAM_FIELD_SEED), as that run draws it.
+// One scene of a field check's run from `base` (SRAM_FIELD_SEED) seen by `cam` (the held-out
+// camera unless given), as that run draws it.
 FieldStats one_scene(const FieldParts& parts, unsigned base, unsigned seed, const CameraModel& cam = field_holdout_camera()) {
   const char* before = std::getenv("SRAM_FIELD_ONLY");
   const std::string saved = before ? before : "";
