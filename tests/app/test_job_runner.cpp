@@ -39,6 +39,16 @@ bool wait_until(F pred, double timeout_s) {
   return pred();
 }
 
+// What the job was doing, for a failed wait's message.
+std::string describe(const JobStatus& s) {
+  std::string d = std::string("state ") + state_name(s.state) + ", loop mode " + mode_name(s.telemetry.mode) +
+                  ", path t " + std::to_string(s.telemetry.t_s) + " s, cycle t " +
+                  std::to_string(s.telemetry.cycle_t_s) + " s, force " +
+                  std::to_string(s.telemetry.normal_force_N) + " N, faults:";
+  for (const FaultRecord& f : s.faults) d += std::string(" ") + fault_name(f.fault) + "/" + f.effect;
+  return d;
+}
+
 struct Cell {
   std::shared_ptr<TwinFaults> faults = std::make_shared<TwinFaults>();
   std::shared_ptr<PeerFaults> peer_faults = std::make_shared<PeerFaults>();
@@ -95,6 +105,13 @@ Cell make_cell(const std::string& name, const std::vector<std::string>& sets = {
       [faults](const Scenario& job) {
         InProcessSimOptions so;
         so.faults = faults;
+        // The loop gets no real-time scheduling here and CI runs these under TSan on two shared
+        // cores: a loop starved for 50-200 ms tripped the supervisor's timeouts and held the job
+        // (force_sensor_timeout after an unhold). These tests are about the operator's commands
+        // and the estimator; the timeouts have their own tests over the protocols above.
+        so.safety.robot_timeout_ms = 2000;
+        so.safety.force_timeout_ms = 2000;
+        so.safety.contact_loss_ms = 2000;
         return in_process_sim_cell(job, so);
       },
       o);
@@ -356,7 +373,8 @@ TEST(JobRunner, HoldAndUnholdResumeWithoutAJump) {
     return s.state == PackmlState::Execute && s.states.size() >= 8;
   }, 10));
   const double t_resumed = c.runner->status().telemetry.t_s;
-  ASSERT_TRUE(wait_until([&] { return c.runner->status().telemetry.t_s > t_resumed + 1.0; }, 10));
+  ASSERT_TRUE(wait_until([&] { return c.runner->status().telemetry.t_s > t_resumed + 1.0; }, 30))
+      << describe(c.runner->status()) << " (resumed at path t " << t_resumed << " s)";
   ASSERT_TRUE(c.runner->command(PackmlCommand::Stop, 22).accepted);
   ASSERT_TRUE(c.runner->wait_done(20));
   const JobStatus s = c.runner->status();
