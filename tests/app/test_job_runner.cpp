@@ -74,14 +74,22 @@ JobRunnerOptions test_options(const Cell& c) {
   return o;
 }
 
-// The simulated cell over the protocols (data/cells/sim.yaml): faults go over loopback.
-Cell make_protocol_cell(const std::string& name) {
+// The simulated cell over the protocols (data/cells/sim.yaml): faults go over loopback. The
+// supervisor's limits other than `under_test`'s are generous: the loop gets no real-time
+// scheduling here and CI runs these under TSan on two shared cores, where a loop starved for
+// 50-200 ms would trip a timeout before the injected fault (each limit has its test here).
+Cell make_protocol_cell(const std::string& name, FaultCode under_test = FaultCode::None) {
   Cell c;
   c.out = (fs::temp_directory_path() / ("sram_job_runner_" + name)).string();
   fs::remove_all(c.out);
   auto faults = c.peer_faults;
   auto handles = c.peers;
-  const CellConfig cell = load_cell_config(std::string(SRAM_SOURCE_DIR) + "/data/cells/sim.yaml");
+  CellConfig cell = load_cell_config(std::string(SRAM_SOURCE_DIR) + "/data/cells/sim.yaml");
+  cell.safety.force_timeout_ms = 2000;
+  if (under_test != FaultCode::ContactLost) cell.safety.contact_loss_ms = 2000;
+  if (under_test != FaultCode::RobotTimeout) cell.robot.timeout_ms = 2000;
+  if (under_test != FaultCode::RobotLateReply) cell.safety.late_reply_max_per_s = 1000;
+  if (under_test != FaultCode::ForceSequenceGaps) cell.safety.lost_max_per_s = 1000;
   c.runner = std::make_unique<JobRunner>(
       [faults, handles, cell](const Scenario& job) {
         ProtocolSimOptions so;
@@ -310,28 +318,28 @@ void expect_hold(Cell& c, FaultCode code) {
 }
 
 TEST(JobRunner, ContactLostHolds) {
-  Cell c = make_protocol_cell("contact_lost");
+  Cell c = make_protocol_cell("contact_lost", FaultCode::ContactLost);
   start_and_reach_contact(c);
   c.peer_faults->force_zero = true;  // the simulated Net F/T reports no load
   expect_hold(c, FaultCode::ContactLost);
 }
 
 TEST(JobRunner, RobotTimeoutHolds) {
-  Cell c = make_protocol_cell("robot_timeout");
+  Cell c = make_protocol_cell("robot_timeout", FaultCode::RobotTimeout);
   start_and_reach_contact(c);
   c.peers->peers->robot().set_silent(true);  // the simulated EGM controller stops sending
   expect_hold(c, FaultCode::RobotTimeout);
 }
 
 TEST(JobRunner, SequenceGapsAboveTheRateHold) {
-  Cell c = make_protocol_cell("sequence_gaps");
+  Cell c = make_protocol_cell("sequence_gaps", FaultCode::ForceSequenceGaps);
   start_and_reach_contact(c);
   c.peers->peers->force_sensor().inject(NetFtFault::kGap, 5000);  // one lost record per record: 1000/s against 50
   expect_hold(c, FaultCode::ForceSequenceGaps);
 }
 
 TEST(JobRunner, LateRepliesAboveTheRateHold) {
-  Cell c = make_protocol_cell("late_replies");
+  Cell c = make_protocol_cell("late_replies", FaultCode::RobotLateReply);
   start_and_reach_contact(c);
   ASSERT_NE(c.peers->robot, nullptr);
   c.peers->robot->delay_replies_ms(3.0);  // every EGM reply 3 ms late (robot.late_reply_ms 2): 250/s against 10
