@@ -96,6 +96,17 @@ inline CameraModel field_second_unseen_camera() {
   return c;
 }
 
+// A third camera for parts no setting was tuned on (Field.ThirdUnseenPartsAndCamera, added in
+// round 11 before any code of that round touched vision/): 2048 x 1536, 0.16 mm/px from 1000 mm,
+// 4.1 deg off vertical the other way, principal point off centre, barrel distortion with a
+// sixth-order term.
+inline CameraModel field_third_unseen_camera() {
+  CameraModel c = look_at_camera(2048, 1536, {20, -10, 1000}, {80, -50}, 0.16, {-0.09, 0.03, -0.0004, 0.0008, -0.005});
+  c.K(0, 2) -= 6.0;
+  c.K(1, 2) += 12.0;
+  return c;
+}
+
 // The table calibration board of the held-out camera: 9 x 6 inner corners, 20 mm squares
 // (200 x 140 mm, the white paper around it the table's), lying on the table.
 inline cv::Size field_board() { return {9, 6}; }

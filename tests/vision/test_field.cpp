@@ -123,7 +123,9 @@ void check_field(const char* name, const std::vector<std::pair<const char*, int>
   // Refusals and ambiguities name their cause or offer the truth, and stay few: at most 10%,
   // a rate asserted from 40 scenes on as the NEES is (in CI's 8-scene runs of the unseen sets
   // one scene is 12.5%: the second set's first 8 hold 2 refusals of its 28 x 26 mm rectangle).
-  if (st.n >= 40) EXPECT_LE(st.refused + st.ambiguous, st.n / 10);
+  if (st.n >= 40) {
+    EXPECT_LE(st.refused + st.ambiguous, st.n / 10);
+  }
 }
 
 // In CI with 40 scenes (seeds 5000-5039, about 1 s of CPU each); the 200 with
@@ -150,6 +152,16 @@ TEST(Field, SecondUnseenPartsAndCamera) {
   check_field("second unseen parts and camera",
               {{"ezdxf_forms.dxf", 1}, {"ezdxf_forms.dxf", 6}, {"ezdxf_forms.dxf", 13}, {"ezdxf_forms.dxf", 21}},
               field_second_unseen_camera(), 8, 30000);
+}
+
+// The third such set (round 11, run once with the round-10 code): ezdxf_forms 8 (200 x 100 mm,
+// 2 holes, asymmetric), 5 (a 172 x 124 mm rectangle), 9 (200 x 100 mm, a hole, asymmetric) and
+// 14 (60 x 178 mm, asymmetric), seen by field_third_unseen_camera(). CI: 8 scenes; the issue's
+// 200 with SRAM_FIELD_POSES=200 build/test_vision --gtest_filter=Field.ThirdUnseen*
+TEST(Field, ThirdUnseenPartsAndCamera) {
+  check_field("third unseen parts and camera",
+              {{"ezdxf_forms.dxf", 8}, {"ezdxf_forms.dxf", 5}, {"ezdxf_forms.dxf", 9}, {"ezdxf_forms.dxf", 14}},
+              field_third_unseen_camera(), 8, 40000);
 }
 
 }  // namespace
