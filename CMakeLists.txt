@@ -210,5 +210,6 @@ file(GLOB bench_srcs CONFIGURE_DEPENDS tests/bench/*.cpp)
 if(bench_srcs AND SRAM_SANITIZE STREQUAL "")
   add_executable(sram_bench ${bench_srcs})
   target_link_libraries(sram_bench PRIVATE sram_app benchmark::benchmark benchmark::benchmark_main)
-  target_compile_definitions(sram_bench PRIVATE SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(sram_bench PRIVATE SRAM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                             SRAM_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared")
 endif()

@@ -1,5 +1,6 @@
 #include "calib/camera_calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -37,7 +38,23 @@ bool find_board_corners(const cv::Mat& image, cv::Size board, std::vector<cv::Po
   const cv::Mat gray = to_gray(image);
   // The flags of OpenCV's calibration sample, so that its published result is reproduced.
   const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE;
-  if (!cv::findChessboardCorners(gray, board, corners, flags)) return false;
+  // A large image is searched at a reduced scale (findChessboardCorners' quad search took 12-15
+  // s on 2592 x 1944 board images), the corners mapped back (pixel centres: x_full = (x + 0.5)
+  // f - 0.5) and refined at full resolution below; not found there, the full image is searched.
+  const int longest = std::max(gray.cols, gray.rows);
+  bool found = false;
+  if (options.detect_max_px > 0 && longest > options.detect_max_px) {
+    const double f = static_cast<double>(longest) / options.detect_max_px;
+    cv::Mat small;
+    cv::resize(gray, small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
+    const double fx = static_cast<double>(gray.cols) / small.cols, fy = static_cast<double>(gray.rows) / small.rows;
+    if (cv::findChessboardCorners(small, board, corners, flags)) {
+      for (cv::Point2f& c : corners)
+        c = cv::Point2f(static_cast<float>((c.x + 0.5) * fx - 0.5), static_cast<float>((c.y + 0.5) * fy - 0.5));
+      found = true;
+    }
+  }
+  if (!found && !cv::findChessboardCorners(gray, board, corners, flags)) return false;
   cv::cornerSubPix(gray, corners, cv::Size(options.subpix_window, options.subpix_window), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, options.subpix_eps_px));
   return true;

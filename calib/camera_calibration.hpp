@@ -26,6 +26,9 @@ struct CalibrationResult {
 struct CornerOptions {
   int subpix_window = 11;
   double subpix_eps_px = 0.1;
+  /// Images whose longer side exceeds this are searched for the board at this size, then refined
+  /// at full resolution (0: always at full resolution).
+  int detect_max_px = 1024;
 };
 
 /// Inner corners of one chessboard view, refined to sub-pixel. Returns false when the board is

@@ -113,5 +113,38 @@ TEST(CameraCalibration, TableExtrinsicsMatchTheViewPose) {
                InputError);
 }
 
+
+// A large view is searched at a reduced scale and refined at full resolution: OpenCV's first
+// sample view enlarged 4x (2560 x 1920) gives, refined to convergence, the corners of the
+// full-resolution search, in the same order, and those are the 640 x 480 view's corners scaled
+// by (x + 0.5) 4 - 0.5 (which stop at 0.1 px steps there: up to 0.23 px, so 0.9 px here).
+TEST(CameraCalibration, LargeViewsAreSearchedSmallAndRefinedFull) {
+  const cv::Mat view = cv::imread(kDir + "left01.jpg", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(view.empty());
+  cv::Mat large;
+  cv::resize(view, large, cv::Size(), 4.0, 4.0, cv::INTER_CUBIC);
+  CornerOptions fine;
+  fine.subpix_window = 21;      // the enlarged view's blur is 4x wider
+  fine.subpix_eps_px = 0.001;   // converged, so that the start does not show
+  CornerOptions full = fine;
+  full.detect_max_px = 0;
+  std::vector<cv::Point2f> small_first, full_only, original;
+  ASSERT_TRUE(find_board_corners(large, cv::Size(9, 6), small_first, fine));
+  ASSERT_TRUE(find_board_corners(large, cv::Size(9, 6), full_only, full));
+  ASSERT_TRUE(find_board_corners(view, cv::Size(9, 6), original));
+  ASSERT_EQ(small_first.size(), 54u);
+  ASSERT_EQ(full_only.size(), 54u);
+  double worst_full = 0, worst_original = 0;
+  for (size_t i = 0; i < 54; ++i) {
+    worst_full = std::max(worst_full, static_cast<double>(cv::norm(small_first[i] - full_only[i])));
+    const cv::Point2f scaled((original[i].x + 0.5f) * 4 - 0.5f, (original[i].y + 0.5f) * 4 - 0.5f);
+    worst_original = std::max(worst_original, static_cast<double>(cv::norm(small_first[i] - scaled)));
+  }
+  EXPECT_LT(worst_full, 0.01);   // px of the large view
+  EXPECT_LT(worst_original, 1.0);  // the 640 x 480 view's corners stopped at 0.1 px steps, x 4
+  std::printf("enlarged view: reduced-scale search vs full %.4f px, vs the original's corners x 4 %.3f px\n", worst_full,
+              worst_original);
+}
+
 }  // namespace
 }  // namespace sram
