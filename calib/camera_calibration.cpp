@@ -38,9 +38,10 @@ bool find_board_corners(const cv::Mat& image, cv::Size board, std::vector<cv::Po
   const cv::Mat gray = to_gray(image);
   // The flags of OpenCV's calibration sample, so that its published result is reproduced.
   const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE;
-  // A large image is searched at a reduced scale (findChessboardCorners' quad search took 12-15
-  // s on 2592 x 1944 board images), the corners mapped back (pixel centres: x_full = (x + 0.5)
-  // f - 0.5) and refined at full resolution below; not found there, the full image is searched.
+  // A large image is searched at a reduced scale (findChessboardCorners' quad search took 1-19 s
+  // on 2592 x 1944 board images, median 14.4 s in BM_FindBoardCorners2592), the corners mapped
+  // back (pixel centres: x_full = (x + 0.5) f - 0.5) and refined at full resolution below; not
+  // found there, the full image is searched.
   const int longest = std::max(gray.cols, gray.rows);
   bool found = false;
   if (options.detect_max_px > 0 && longest > options.detect_max_px) {

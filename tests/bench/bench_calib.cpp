@@ -1,6 +1,6 @@
 // The table calibration's board search on a 2592 x 1944 view (the field check's second unseen
 // camera, tests/vision/scene_parts.hpp): Arg = CornerOptions::detect_max_px, 0 the search at
-// full resolution (12-15 s a view in the round-10 field runs), 1024 at reduced scale and then
+// full resolution (1-19 s a view in the round-10 field runs), 1024 at reduced scale and then
 // refined at full resolution.
 #include <benchmark/benchmark.h>
 

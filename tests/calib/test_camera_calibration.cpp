@@ -113,7 +113,6 @@ TEST(CameraCalibration, TableExtrinsicsMatchTheViewPose) {
                InputError);
 }
 
-
 // A large view is searched at a reduced scale and refined at full resolution: OpenCV's first
 // sample view enlarged 4x (2560 x 1920) gives, refined to convergence, the corners of the
 // full-resolution search, in the same order, and those are the 640 x 480 view's corners scaled
