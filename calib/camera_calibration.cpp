@@ -142,7 +142,7 @@ cv::Matx<double, 6, 6> pnp_covariance(const std::vector<cv::Point3f>& obj, const
 
 TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, cv::Size board, double square_mm,
                                  const cv::Matx33d& K, const cv::Vec<double, 5>& dist,
-                                 const CornerOptions& copt) {
+                                 const CornerOptions& copt, const PixelLockingOptions& lopt) {
   if (image.empty()) throw InputError(located(name, 0, "empty or unreadable image"));
   std::vector<cv::Point2f> corners;
   if (!find_board_corners(image, board, corners, copt))
@@ -151,8 +151,12 @@ TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, 
   const std::vector<cv::Point3f> obj = table_points(board, square_mm);
   TableExtrinsics ext;
   cv::solvePnP(obj, corners, K, dist, ext.rvec, ext.tvec_mm, false, cv::SOLVEPNP_ITERATIVE);
+  const PnpFit fit = fit_pnp_with_pixel_locking(obj, corners, ext.rvec, ext.tvec_mm, K, dist, lopt);
+  ext.rvec = fit.rvec, ext.tvec_mm = fit.tvec_mm;
   ext.rms_px = view_rms(obj, corners, ext.rvec, ext.tvec_mm, K, dist);
-  ext.cov = pnp_covariance(obj, corners, ext.rvec, ext.tvec_mm, K, dist);
+  ext.cov = fit.cov;
+  ext.locking_fitted = fit.locking_fitted;
+  ext.locking_px = fit.locking_px;
   return ext;
 }
 

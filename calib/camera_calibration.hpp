@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "calib/pixel_locking.hpp"
+
 namespace sram {
 
 struct CalibrationResult {
@@ -56,13 +58,17 @@ CalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const std
 struct TableExtrinsics {
   cv::Vec3d rvec, tvec_mm;  // table frame in the camera frame: X_cam = R(rvec) X_table + tvec
   double rms_px = 0.0;      // reprojection RMS of the board corners at that pose
-  /// Covariance of (rvec rad, tvec mm), order rx ry rz tx ty tz: sigma^2 (J^T J)^-1 with J the
-  /// reprojection Jacobian at the solution (cv::projectPoints) and sigma^2 = sum r^2 / (2N - 6)
-  /// the residual variance of the corners (Gauss-Newton covariance of the least-squares PnP).
+  /// Covariance of (rvec rad, tvec mm), order rx ry rz tx ty tz: the Gauss-Newton covariance of
+  /// the least-squares PnP with the corner detector's pixel locking fitted alongside the pose
+  /// (calib/pixel_locking.hpp): s^2 (A^T A)^-1's pose block, s^2 the residual variance left.
+  /// Without the locking terms (phases not spread) it is pnp_covariance's.
   cv::Matx<double, 6, 6> cov;
+  bool locking_fitted = false;
+  cv::Vec4d locking_px{0, 0, 0, 0};  // the locking bias's sin/cos terms in u, then in v
 };
 
-/// The covariance above for board points `obj` seen at `img` with the pose (rvec, tvec_mm).
+/// sigma^2 (J^T J)^-1 with J the reprojection Jacobian at (rvec, tvec_mm) (cv::projectPoints)
+/// and sigma^2 = sum r^2 / (2N - 6), for board points `obj` seen at `img` with the pose (rvec, tvec_mm).
 cv::Matx<double, 6, 6> pnp_covariance(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
                                       const cv::Vec3d& rvec, const cv::Vec3d& tvec_mm, const cv::Matx33d& K,
                                       const cv::Vec<double, 5>& dist);
@@ -71,6 +77,6 @@ cv::Matx<double, 6, 6> pnp_covariance(const std::vector<cv::Point3f>& obj, const
 /// lying on the table) from one image, given the intrinsics. Throws InputError naming `name` when the board is not found.
 TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, cv::Size board, double square_mm,
                                  const cv::Matx33d& K, const cv::Vec<double, 5>& dist,
-                                 const CornerOptions& corners = {});
+                                 const CornerOptions& corners = {}, const PixelLockingOptions& locking = {});
 
 }  // namespace sram

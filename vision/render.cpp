@@ -36,9 +36,7 @@ std::vector<cv::Point2d> image_polygon(const Loop& loop, const Eigen::Vector3d& 
 // covered length of every pixel is exact, so the only sampling is S per pixel in y.
 // (cv::fillPoly sets whole pixels and includes the boundary, a half-pixel dilation.)
 void add_coverage(cv::Mat& coverage, const std::vector<std::vector<cv::Point2d>>& polys, int S) {
-  const std::vector<std::vector<double>> xs = scanline_crossings(polys, coverage.rows, S);
-  for (size_t l = 0; l < xs.size(); ++l)
-    add_scanline_coverage(coverage.ptr<float>(static_cast<int>(l) / S), coverage.cols, xs[l], 1.0 / S);
+  coverage += scanline_coverage(scanline_crossings(polys, coverage.rows, S), coverage.size(), S);
 }
 
 void add_clutter(cv::Mat& img, const cv::Mat& keep_out, const RenderOptions& o, std::mt19937& rng) {

@@ -22,7 +22,7 @@ struct RenderOptions {
   bool clutter = false;         // chips, screws and stains on the table, away from the part
   int clutter_count = 10;
   double clutter_margin_px = 15.0;  // clutter keeps at least this far from any part
-  int supersample = 32;         // scanlines per pixel row for the coverage (exact along them)
+  int supersample = 64;         // scanlines per pixel row for the coverage (exact along them; 1/128 px in y)
   unsigned seed = 1;
 };
 

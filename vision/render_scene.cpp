@@ -58,17 +58,6 @@ void unite(Intervals& into, const Intervals& add) {
   }
 }
 
-// Pixel coverage of the intervals (exact along each scanline, S scanlines per row).
-cv::Mat coverage(const Intervals& xs, cv::Size size, int S) {
-  cv::Mat cov(size, CV_32F, cv::Scalar(0));
-  const double w = 1.0 / S;
-  for (size_t l = 0; l < xs.size(); ++l) {
-    add_scanline_coverage(cov.ptr<float>(static_cast<int>(l) / S), size.width, xs[l], w);
-  }
-  cv::min(cov, 1.0, cov);
-  return cov;
-}
-
 // A zero-mean, unit-variance random function along a closed curve of length L (Gaussian
 // correlation of length `corr`), sampled at `n` equally spaced points.
 std::vector<double> smooth_noise(int n, double L, double corr, std::mt19937& rng) {
@@ -172,7 +161,7 @@ cv::Mat render_scene(const Part& drawn, const Eigen::Vector3d& pose, const Camer
   Intervals all_iv = top_iv;
   unite(all_iv, scanline_crossings(foot_polys, size.height, S));
   unite(all_iv, scan_convex(quads, size.height, S));
-  const cv::Mat c_top = coverage(top_iv, size, S), c_all = coverage(all_iv, size, S);
+  const cv::Mat c_top = scanline_coverage(top_iv, size, S), c_all = scanline_coverage(all_iv, size, S);
 
   // Clutter: discs (washers, nuts) touching the part, and chips, screws and discs elsewhere.
   cv::Mat c_clutter(size, CV_32F, cv::Scalar(0)), clutter_level(size, CV_32F, cv::Scalar(0));

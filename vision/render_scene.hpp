@@ -37,7 +37,7 @@ struct SceneOptions {
   double full_well_e = 6000;         // electrons at grey level 255 (shot noise)
   double read_noise_e = 12;          // read noise, electrons
   int jpeg_quality = 90;             // 0: no compression
-  int supersample = 8;               // scanlines per pixel row
+  int supersample = 64;              // scanlines per pixel row: a horizontal edge is placed to 1/128 px (8: 1/16 px, a bias the fits took for noise)
   unsigned seed = 1;
 };
 

@@ -9,8 +9,11 @@
 namespace sram {
 
 /// Adds `weight` times the covered length of each span [xs[k], xs[k+1]] (k even, xs sorted, pixel
-/// i spanning [i - 0.5, i + 0.5]) to the pixels of `row`, which is `width` pixels long.
-inline void add_scanline_coverage(float* row, int width, const std::vector<double>& xs, double weight) {
+/// i spanning [i - 0.5, i + 0.5]) to the pixels of `row`, which is `width` pixels long. The fully
+/// covered pixels of a span go into `runs` (width + 1 long) as a difference (+weight where the run
+/// starts, -weight after it ends): their prefix sum is added once per row (finish_row_coverage),
+/// so a scanline costs its crossings, not its covered width.
+inline void add_scanline_coverage(float* row, float* runs, int width, const std::vector<double>& xs, double weight) {
   for (size_t k = 0; k + 1 < xs.size(); k += 2) {
     const double x0 = std::max(xs[k] + 0.5, 0.0), x1 = std::min(xs[k + 1] + 0.5, static_cast<double>(width));
     if (x1 <= x0) continue;
@@ -21,9 +24,37 @@ inline void add_scanline_coverage(float* row, int width, const std::vector<doubl
       continue;
     }
     row[i0] += static_cast<float>(weight * (i0 + 1 - x0));
-    for (int i = i0 + 1; i < i1; ++i) row[i] += static_cast<float>(weight);
+    runs[i0 + 1] += static_cast<float>(weight);
+    runs[i1] -= static_cast<float>(weight);
     if (i1 < width) row[i1] += static_cast<float>(weight * (x1 - i1));
   }
+}
+
+/// Adds the runs' prefix sum to `row` and clears `runs`.
+inline void finish_row_coverage(float* row, float* runs, int width) {
+  float acc = 0;
+  for (int i = 0; i < width; ++i) {
+    acc += runs[i];
+    row[i] += acc;
+    runs[i] = 0;
+  }
+  runs[width] = 0;
+}
+
+/// Pixel coverage (CV_32F, capped at 1) of per-scanline spans `xs` (rows * S scanlines, as
+/// scanline_crossings makes them): exact along each scanline, S scanlines per pixel row.
+inline cv::Mat scanline_coverage(const std::vector<std::vector<double>>& xs, cv::Size size, int S) {
+  cv::Mat cov(size, CV_32F, cv::Scalar(0));
+  std::vector<float> runs(static_cast<size_t>(size.width) + 1, 0.0f);
+  const double w = 1.0 / S;
+  for (int y = 0; y < size.height; ++y) {
+    float* row = cov.ptr<float>(y);
+    for (int l = y * S; l < (y + 1) * S && l < static_cast<int>(xs.size()); ++l)
+      add_scanline_coverage(row, runs.data(), size.width, xs[l], w);
+    finish_row_coverage(row, runs.data(), size.width);
+  }
+  cv::min(cov, 1.0, cov);
+  return cov;
 }
 
 /// Even-odd crossings of the polygons (px) with the `rows * S` scanlines y = (l + 0.5) / S - 0.5,

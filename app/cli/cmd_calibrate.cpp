@@ -114,6 +114,11 @@ void add_camera(CLI::App& cal) {
                   "tvec %.4f %.4f %.4f mm\n",
                   a->table.c_str(), e.rms_px, std::sqrt(e.cov(0, 0)), std::sqrt(e.cov(1, 1)), std::sqrt(e.cov(2, 2)),
                   std::sqrt(e.cov(3, 3)), std::sqrt(e.cov(4, 4)), std::sqrt(e.cov(5, 5)));
+      if (e.locking_fitted)
+        std::printf("corner pixel locking fitted with the pose: %.4f px in u, %.4f px in v (amplitude)\n",
+                    std::hypot(e.locking_px[0], e.locking_px[1]), std::hypot(e.locking_px[2], e.locking_px[3]));
+      else
+        std::printf("corner pixel locking not fitted: the corners' sub-pixel phases do not spread\n");
     } else {
       // The file format needs a table; without --table the first view's board stands for it.
       cam = calibrated_camera(r, a->name, view_names, nullptr);

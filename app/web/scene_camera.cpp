@@ -78,7 +78,6 @@ void SceneCamera::render_locked() {
   const auto t0 = Clock::now();
   RenderOptions ro;
   ro.seed = scenario_.seed;
-  ro.supersample = 8;  // the locator is as accurate at 8 as at the default
   const Eigen::Vector3d pose = app::true_table_pose(scenario_, app::rho_from_deg(scenario_.truth_rho));
   cv::Mat image;
   if (scene_ == "empty") {

@@ -672,7 +672,9 @@ void WebServer::routes() {
       j["table_extrinsics"] = {{"rvec", {e.rvec[0], e.rvec[1], e.rvec[2]}}, {"tvec_mm", {e.tvec_mm[0], e.tvec_mm[1], e.tvec_mm[2]}},
                                {"rms_px", e.rms_px}, {"image", table_name},
                                {"sigma", {std::sqrt(e.cov(0, 0)), std::sqrt(e.cov(1, 1)), std::sqrt(e.cov(2, 2)),
-                                          std::sqrt(e.cov(3, 3)), std::sqrt(e.cov(4, 4)), std::sqrt(e.cov(5, 5))}}};
+                                          std::sqrt(e.cov(3, 3)), std::sqrt(e.cov(4, 4)), std::sqrt(e.cov(5, 5))}},
+                               {"pixel_locking_px", e.locking_fitted ? json{e.locking_px[0], e.locking_px[1], e.locking_px[2], e.locking_px[3]}
+                                                                     : json(nullptr)}};
     } else {
       cam = calibrated_camera(r, "web-calibration", names, nullptr);
       j["warnings"] = {"no table image: table_extrinsics are the board pose in " + names[0]};

@@ -139,7 +139,6 @@ inline cv::Mat field_board_image(const CameraModel& real, unsigned seed) {
   o.table_level = 35;
   o.blur_px = 1.0;
   o.noise_sigma = 2.5;  // about the scenes' shot noise at level 200 (6000 e- full well)
-  o.supersample = 8;
   o.seed = seed;
   const cv::Mat img = render_parts(squares, std::vector<Eigen::Vector3d>(squares.size(), Eigen::Vector3d::Zero()), real, o);
   std::vector<uchar> jpg;

@@ -69,12 +69,14 @@ TEST(PartSymmetries, SamePlacementAgreesWithTheBruteForce) {
 }
 
 // The field check's table calibration: the held-out camera's extrinsics from board images
-// (calib's solvePnP on field_board_image) are near the truth and their error agrees with the
-// covariance the calibration reports is not optimistic: the mean 6-dof NEES of 24 boards stays
-// below its 95% upper bound (7.4); above 2, so that it is not grossly conservative either.
+// (calib's table_extrinsics on field_board_image: solvePnP, then the pose with the corners'
+// pixel locking) are near the truth and the covariance the calibration reports is honest: the
+// mean 6-dof NEES of 60 boards lies within its 99% interval (5.0-7.2: chi-square of 360 dof over
+// 60). 60 boards, not 24 as before the locking fit: the NEES has a heavy tail (24 boards gave
+// 7.71, board 0 alone 27).
 TEST(Field, TableCalibrationOfTheHeldOutCameraIsHonest) {
   const CameraModel real = field_holdout_camera();
-  const int n = 24;
+  const int n = 60;
   double nees = 0;
   Eigen::Vector3d sd = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
@@ -87,8 +89,8 @@ TEST(Field, TableCalibrationOfTheHeldOutCameraIsHonest) {
   }
   std::printf("table calibration, %d boards: mean tvec 1-sigma %.4f %.4f %.4f mm, mean NEES %.2f\n", n, sd.x() / n,
               sd.y() / n, sd.z() / n, nees / n);
-  EXPECT_GT(nees / n, 2.0);
-  EXPECT_LT(nees / n, 7.4);
+  EXPECT_GT(nees / n, 5.0);
+  EXPECT_LT(nees / n, 7.2);
 }
 
 // The check on `files` seen by `cam` (calibrated on a board, as run_one does): N random

@@ -9,6 +9,7 @@
 #include "registration/error.hpp"
 #include "vision/locate.hpp"
 #include "vision/render.hpp"
+#include "vision/scanline_coverage.hpp"
 #include "tests/vision/scene_parts.hpp"
 
 namespace sram {
@@ -277,6 +278,30 @@ TEST(Render, CoverageIsExact) {
   const double area_mm2 = std::abs(signed_area(part.outer)) - std::abs(signed_area(part.holes[0]));
   const double area_px = cv::sum(img)[0] / 250.0;
   EXPECT_NEAR(area_px * 0.25 * 0.25, area_mm2, 0.5);  // 0.5 mm^2 = 8 px of ~89000
+}
+
+TEST(Render, HorizontalEdgeCoverageIsExactToTheScanlineStep) {
+  // A rectangle x 5.25..15.5, y 10.3..20.7 px: its horizontal edges' rows are covered by 0.2
+  // (row 10 spans 9.5..10.5) and 0.2 (row 21 spans 20.5..21.5), to half a scanline step. With 8
+  // scanlines a row (the renderers' old setting) that step is 1/16 px, in every horizontal
+  // edge of a scene and of a board: a bias common to the edge that the board fit and the part
+  // fit took for noise.
+  const std::vector<std::vector<cv::Point2d>> rect{{{5.25, 10.3}, {15.5, 10.3}, {15.5, 20.7}, {5.25, 20.7}}};
+  const cv::Size size(24, 32);
+  for (int S : {8, 64}) {
+    const cv::Mat c = scanline_coverage(scanline_crossings(rect, size.height, S), size, S);
+    const double step = 1.0 / S;
+    EXPECT_NEAR(c.at<float>(10, 10), 0.2, step / 2 + 1e-6) << S;
+    EXPECT_NEAR(c.at<float>(21, 10), 0.2, step / 2 + 1e-6) << S;
+    EXPECT_NEAR(c.at<float>(15, 5), 0.25, 1e-6) << S;   // exact along a scanline: x 5.25 in 4.5..5.5
+    EXPECT_NEAR(c.at<float>(15, 15), 1.0, 1e-6) << S;   // x 15.5 ends the pixel 14.5..15.5 exactly
+    EXPECT_NEAR(c.at<float>(15, 16), 0.0, 1e-6) << S;
+    EXPECT_NEAR(c.at<float>(15, 10), 1.0, 1e-6) << S;   // a run's inside pixel
+    EXPECT_NEAR(cv::sum(c)[0], 10.25 * 10.4, 10.25 * step) << S;
+  }
+  const cv::Mat c64 = scanline_coverage(scanline_crossings(rect, size.height, 64), size, 64);
+  EXPECT_NEAR(c64.at<float>(10, 10), 0.2, 0.008);
+  EXPECT_GT(std::abs(scanline_coverage(scanline_crossings(rect, size.height, 8), size, 8).at<float>(10, 10) - 0.2), 0.04);
 }
 
 }  // namespace
