@@ -107,6 +107,17 @@ inline CameraModel field_third_unseen_camera() {
   return c;
 }
 
+// A fourth camera for parts no setting was tuned on (Field.FourthUnseenPartsAndCamera, added in
+// round 12 after that round's renderer and calibration changes, run once): 2064 x 1544, a
+// coarser 0.2 mm/px from 900 mm, 5.5 deg off vertical towards +x +y, principal point off
+// centre, mild pincushion with tangential and sixth-order terms.
+inline CameraModel field_fourth_unseen_camera() {
+  CameraModel c = look_at_camera(2064, 1544, {130, 20, 900}, {80, -50}, 0.2, {0.05, -0.02, -0.0006, -0.0003, 0.002});
+  c.K(0, 2) += 7.0;
+  c.K(1, 2) += 10.0;
+  return c;
+}
+
 // The table calibration board of the held-out camera: 9 x 6 inner corners, 20 mm squares
 // (200 x 140 mm, the white paper around it the table's), lying on the table.
 inline cv::Size field_board() { return {9, 6}; }

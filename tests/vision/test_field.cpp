@@ -166,5 +166,16 @@ TEST(Field, ThirdUnseenPartsAndCamera) {
               field_third_unseen_camera(), 8, 40000);
 }
 
+// The fourth such set (round 12, run once after that round's changes): ezdxf_forms 4 (200 x 190
+// mm, 2 holes, asymmetric), 15 (60 x 171 mm, a hole, asymmetric), 16 (60 x 162 mm, a hole,
+// asymmetric) and 2 (190 x 190 mm, a hole, mirror-symmetric, 4 rotations), seen by
+// field_fourth_unseen_camera(). CI: 8 scenes; the 200 with SRAM_FIELD_POSES=200
+// build/test_vision --gtest_filter=Field.FourthUnseen*
+TEST(Field, FourthUnseenPartsAndCamera) {
+  check_field("fourth unseen parts and camera",
+              {{"ezdxf_forms.dxf", 4}, {"ezdxf_forms.dxf", 15}, {"ezdxf_forms.dxf", 16}, {"ezdxf_forms.dxf", 2}},
+              field_fourth_unseen_camera(), 8, 50000);
+}
+
 }  // namespace
 }  // namespace sram

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -625,4 +626,11 @@ TEST_F(Fixture, CameraCalibrationFromUploadedChessboards) {
   EXPECT_TRUE(cam.has_extrinsics_cov());
   EXPECT_GT(cam.extrinsics_cov(3, 3), 0.0);
   EXPECT_NEAR(std::sqrt(cam.extrinsics_cov(3, 3)), j["table_extrinsics"]["sigma"][3].get<double>(), 1e-9);
+  // The corners' pixel locking fitted with the pose: on left01.jpg 0.021 px in u, 0.032 px in v
+  // (as `sram calibrate camera ... --table left01.jpg` prints).
+  const json& lock = j["table_extrinsics"]["pixel_locking_px"];
+  ASSERT_TRUE(lock.is_array()) << lock.dump();
+  ASSERT_EQ(lock.size(), 4u);
+  EXPECT_NEAR(std::hypot(lock[0].get<double>(), lock[1].get<double>()), 0.021, 0.002);
+  EXPECT_NEAR(std::hypot(lock[2].get<double>(), lock[3].get<double>()), 0.032, 0.002);
 }
