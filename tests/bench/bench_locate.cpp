@@ -60,21 +60,24 @@ BENCHMARK(BM_LocateField1600)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Re
 void BM_LocateField1600Reference(benchmark::State& state) { locate_field_1600(state, true); }
 BENCHMARK(BM_LocateField1600Reference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// The argument: scanlines per pixel row (8, the renderers' setting until round 12; 64 now).
 void BM_RenderScene1600(benchmark::State& state) {
   const sram::CameraModel cam = sram::look_at_camera(1600, 1200, {0, 0, 900}, {0, 0}, 0.147);
   const sram::Part part = bench_part();
   sram::SceneOptions so;
+  so.supersample = static_cast<int>(state.range(0));
   for (auto _ : state) benchmark::DoNotOptimize(sram::render_scene(part, {0, 0, 20}, cam, so));
 }
-BENCHMARK(BM_RenderScene1600)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderScene1600)->Arg(8)->Arg(64)->Unit(benchmark::kMillisecond);
 
 void BM_RenderPart(benchmark::State& state) {
   const sram::CameraModel cam = sram::look_at_camera(1280, 1024, {0, 0, 1000}, {0, 0}, 0.3);
   const sram::Part part = bench_part();
   sram::RenderOptions ro;
   ro.clutter = true;
+  ro.supersample = static_cast<int>(state.range(0));
   for (auto _ : state) benchmark::DoNotOptimize(sram::render_part(part, {0, 0, 20}, cam, ro));
 }
-BENCHMARK(BM_RenderPart)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderPart)->Arg(8)->Arg(64)->Unit(benchmark::kMillisecond);
 
 }  // namespace
