@@ -36,7 +36,7 @@ std::vector<cv::Point2d> image_polygon(const Loop& loop, const Eigen::Vector3d& 
 // covered length of every pixel is exact, so the only sampling is S per pixel in y.
 // (cv::fillPoly sets whole pixels and includes the boundary, a half-pixel dilation.)
 void add_coverage(cv::Mat& coverage, const std::vector<std::vector<cv::Point2d>>& polys, int S) {
-  coverage += scanline_coverage(scanline_crossings(polys, coverage.rows, S), coverage.size(), S);
+  add_scanline_coverage(coverage, scanline_crossings(polys, coverage.rows, S), S);
 }
 
 void add_clutter(cv::Mat& img, const cv::Mat& keep_out, const RenderOptions& o, std::mt19937& rng) {

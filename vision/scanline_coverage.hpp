@@ -41,18 +41,28 @@ inline void finish_row_coverage(float* row, float* runs, int width) {
   runs[width] = 0;
 }
 
-/// Pixel coverage (CV_32F, capped at 1) of per-scanline spans `xs` (rows * S scanlines, as
-/// scanline_crossings makes them): exact along each scanline, S scanlines per pixel row.
+/// Adds to `cov` (CV_32F) the coverage of per-scanline spans `xs` (cov.rows * S scanlines, as
+/// scanline_crossings makes them): exact along each scanline, S scanlines per pixel row. Rows
+/// without a crossing are skipped, so a small polygon in a large image costs its own rows.
+inline void add_scanline_coverage(cv::Mat& cov, const std::vector<std::vector<double>>& xs, int S) {
+  std::vector<float> runs(static_cast<size_t>(cov.cols) + 1, 0.0f);
+  const double w = 1.0 / S;
+  const int lines = static_cast<int>(xs.size());
+  for (int y = 0; y < cov.rows; ++y) {
+    const int l0 = y * S, l1 = std::min((y + 1) * S, lines);
+    bool any = false;
+    for (int l = l0; l < l1 && !any; ++l) any = !xs[l].empty();
+    if (!any) continue;
+    float* row = cov.ptr<float>(y);
+    for (int l = l0; l < l1; ++l) add_scanline_coverage(row, runs.data(), cov.cols, xs[l], w);
+    finish_row_coverage(row, runs.data(), cov.cols);
+  }
+}
+
+/// Pixel coverage (CV_32F, capped at 1) of per-scanline spans `xs`, as add_scanline_coverage.
 inline cv::Mat scanline_coverage(const std::vector<std::vector<double>>& xs, cv::Size size, int S) {
   cv::Mat cov(size, CV_32F, cv::Scalar(0));
-  std::vector<float> runs(static_cast<size_t>(size.width) + 1, 0.0f);
-  const double w = 1.0 / S;
-  for (int y = 0; y < size.height; ++y) {
-    float* row = cov.ptr<float>(y);
-    for (int l = y * S; l < (y + 1) * S && l < static_cast<int>(xs.size()); ++l)
-      add_scanline_coverage(row, runs.data(), size.width, xs[l], w);
-    finish_row_coverage(row, runs.data(), size.width);
-  }
+  add_scanline_coverage(cov, xs, S);
   cv::min(cov, 1.0, cov);
   return cov;
 }
