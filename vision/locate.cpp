@@ -442,8 +442,9 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
 
   const Eigen::DiagonalMatrix<double, 3> to_deg(1.0, 1.0, kDeg);
   dg.P_image = to_deg * best.fit.P * to_deg;
-  if (o.edge_bias_px > 0) {
-    const double b = o.edge_bias_px * gsd;  // a common shift of every edge point moves the pose by it
+  const double edge_bias_px = edges.silhouette ? o.silhouette_edge_bias_px : o.edge_bias_px;
+  if (edge_bias_px > 0) {
+    const double b = edge_bias_px * gsd;  // a common shift of every edge point moves the pose by it
     dg.P_image(0, 0) += b * b;
     dg.P_image(1, 1) += b * b;
   }

@@ -48,6 +48,11 @@ struct LocateOptions {
   /// (a y bias of 0.003-0.005 mm on most scenes against a sandwich sigma of 0.002 mm). 0.015 px
   /// since the thick parts' own term (FitOptions::parallax_error) carries their share.
   double edge_bias_px = 0.015;
+  /// The same for a silhouette (back light, a dark part on a bright table), whose facing walls'
+  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.005 px, which brings the thin
+  /// back-lit parts' NEES (t < 2.5 mm, where that term is small) from 4.7 to 4.0 on the held-out
+  /// set and 3.6 to 2.8 on the third unseen one.
+  double silhouette_edge_bias_px = 0.005;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
   bool use_extrinsics_covariance = true;
   /// Both faces are tried; the mirrored face is "clearly better" when its outline coverage is

@@ -199,6 +199,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   std::vector<double> r(n), w(n, 1.0);
   std::vector<Match> match(n);
   std::vector<char> in(n, 1);
+  std::vector<char> on_foot(n, 0);  // silhouette points that the foot bounds (their wall faces the camera)
   double sigma = 0, offset = 0, band = 0, scale = 0, curv = 0;
   const Eigen::Vector2d c0 = part.centre;
   // The scale's prior N(0, scale_sigma^2) as a pseudo-observation weighed against the points'
@@ -230,13 +231,14 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
         return (R * m.away).dot(e.eye_xy - (R * scaled(m.cp.point) + t)) > 0;
       };
       const Eigen::Vector2d* q = &e.top[i];
+      on_foot[i] = 0;
       match[i] = closest_on(part, to_part(e.top[i]), o.part_grid);  // matched in the part frame
       if (two && facing(match[i])) {
         // A silhouette where the wall faces the camera: the foot bounds it. Its own closest point
         // (the parallax has a component along the edge, which matters on small arcs); at a
         // corner where the foot's match no longer faces the camera, the top's stays.
         const Match mf = closest_on(part, to_part(e.foot[i]), o.part_grid);
-        if (facing(mf)) match[i] = mf, q = &e.foot[i];
+        if (facing(mf)) match[i] = mf, q = &e.foot[i], on_foot[i] = 1;
       }
       const ClosestPoint& cp = match[i].cp;
       const Eigen::Vector2d nt = R * cp.normal, c = R * scaled(cp.point);  // table frame
@@ -371,26 +373,37 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   res.correlation_inflation = (P_sandwich.topLeftCorner<3, 3>() * Pw3.inverse()).trace() / 3.0;
   // Never below white noise: a sandwich from few blocks can come out small by chance.
   res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
-  if (o.parallax_error > 0 && e.foot.size() == n) {
+  if (e.foot.size() == n) {
     // A thick part's seen edge is modelled from its parallax p (top minus foot along the
-    // outline's normal: which of them bounds a silhouette, the lit wall band's share) and the
-    // models hold only to a fraction of p: an error parallax_error * p common to each wall (a
-    // primitive of the outline), independent between walls. It moves the pose by -Hi g_w per
-    // unit; what the offset and band unknowns absorb is already out of the top-left block. The
-    // residuals cannot show it where the pose and those unknowns take it up.
+    // outline's normal), and the models hold only to a fraction of p. The residuals cannot show
+    // that error where the pose and the offset and band unknowns take it up; what those unknowns
+    // absorb is already out of the top-left block, so each error below moves the pose by
+    // -Hi g per unit, g = sum of w J' (d r / d unit) = sum of w J' side (shift per unit).
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(res.pose.z()).toRotationMatrix();
-    std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of w J' side p
-    for (size_t k = 0; k < part.loops.size(); ++k) g_wall[k].assign(part.loops[k].contour().size(), VecU::Zero());
-    for (size_t i = 0; i < n; ++i) {
-      if (!in[i]) continue;
-      const double p = std::abs((R * match[i].away).dot(e.top[i] - e.foot[i]));
-      // J(3) = -side: dr / d(outward shift) = side.
-      g_wall[match[i].loop][match[i].cp.primitive] += w[i] * J[i].transpose() * (-J[i](3) * p);
+    auto parallax = [&](size_t i) { return std::abs((R * match[i].away).dot(e.top[i] - e.foot[i])); };
+    if (e.silhouette && o.silhouette_wall_share_sigma > 0) {
+      // A silhouette's facing wall is a band of width p between the foot and the top edge, dark
+      // but not at the top's level: it moves the half-level crossing by a share beta of p, the
+      // same beta on every wall of the part (one material, one light). One error common to all
+      // foot-bounded points, not one per wall (fitting beta trades it with the position).
+      VecU g = VecU::Zero();
+      for (size_t i = 0; i < n; ++i)
+        if (in[i] && on_foot[i]) g += w[i] * J[i].transpose() * (-J[i](3) * parallax(i));  // J(3) = -side
+      const VecU d = Hi * g;
+      res.P += std::pow(o.silhouette_wall_share_sigma, 2) * (d * d.transpose()).topLeftCorner<3, 3>();
+    } else if (!e.silhouette && o.parallax_error > 0) {
+      // A bright top face: the lit band's share is fitted, common to the walls; each wall's own
+      // departure from it, an error parallax_error * p common to that wall (a primitive of the
+      // outline), independent between walls.
+      std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of w J' side p
+      for (size_t k = 0; k < part.loops.size(); ++k) g_wall[k].assign(part.loops[k].contour().size(), VecU::Zero());
+      for (size_t i = 0; i < n; ++i)
+        if (in[i]) g_wall[match[i].loop][match[i].cp.primitive] += w[i] * J[i].transpose() * (-J[i](3) * parallax(i));
+      MatU S = MatU::Zero();
+      for (const auto& loop : g_wall)
+        for (const VecU& g : loop) S += g * g.transpose();
+      res.P += o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
     }
-    MatU S = MatU::Zero();
-    for (const auto& loop : g_wall)
-      for (const VecU& g : loop) S += g * g.transpose();
-    res.P += o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
   }
   if (!e.d_extrinsics.empty()) {
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.

@@ -72,12 +72,25 @@ struct FitOptions {
   /// residual out of the sandwich, which had covered the edges' common bias on the ideal
   /// renderer (LocateOptions::edge_bias_px now does).
   bool fit_curvature = true;
-  /// A thick part's edge models (silhouette foot or top, the lit wall band) hold to this fraction
-  /// of the parallax p (top minus foot along the normal): an error parallax_error * p common to
-  /// each primitive is added to P (0: none; t = 0: no parallax). 0.015: on the development sets
+  /// A bright thick part's lit wall band (its share fitted, common to the walls) departs from
+  /// the fitted share on each wall by up to this fraction of the parallax p (top minus foot along
+  /// the normal): an error parallax_error * p common to each primitive, independent between
+  /// primitives, is added to P (0: none; t = 0: no parallax). 0.015: on the development sets
   /// (seeds 5000-5199, 8000-8199) the mean NEES of thick parts (t > 3 mm) was 3.0-4.2 without it
-  /// against 2.1-2.9 for thin ones; with it and edge_bias_px 0.015, every class 2.4-3.4 (README).
+  /// against 2.1-2.9 for thin ones (README). Silhouettes have their own term, below.
   double parallax_error = 0.015;
+  /// 1-sigma of a silhouette's wall share beta (back light): a wall that faces the camera shows
+  /// as a dark band of width p between the foot (the silhouette's bound) and the top edge; at a
+  /// level other than the top's it moves the half-level crossing outward by beta p, beta =
+  /// (top - wall) / (wall - table) of the levels for p below the blur. beta is one number for
+  /// the part (one material, one light), so the error is common to every wall that faces the
+  /// camera: on a part off the camera's axis those walls face the nadir and the pose moves
+  /// towards it. Not fitted (with a rectangle's position it is nearly degenerate); P gets
+  /// sigma^2 (Hi g)(Hi g)', g = sum over the foot-bounded points of w J' side p. 0.05: the
+  /// wall's level within 5% of the silhouette's contrast of the top's. Round 13: with it and
+  /// LocateOptions::silhouette_edge_bias_px the back-lit mean NEES is 3.10 on the held-out set
+  /// and 2.95 on the third unseen one, against 2.85 and 1.59 with the per-wall term (README).
+  double silhouette_wall_share_sigma = 0.05;
   /// The lit wall band's share of the seen edge is (wall - table) / (top - table) of their
   /// levels for a wall between the two, so in [0, 1]; the fit keeps it within these bounds (a
   /// quarter of slack for the tanh saturation model; the development sets' located scenes fit

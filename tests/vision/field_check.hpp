@@ -160,12 +160,13 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     st.max_th = std::max(st.max_th, std::abs(e.z()));
     st.nees_sum += e.dot(r.P.ldlt().solve(e));
     if (std::getenv("SRAM_FIELD_VERBOSE"))
-      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f offset %.3f px band %.2f inliers %.2f coverage %.2f\n", seed,
+      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f offset %.3f px band %.2f inliers %.2f coverage %.2f sd_image %.4f %.4f %.5f\n", seed,
                   so.upside_down ? " (turned over)" : "", r.diagnostics.area_ratio, so.light == SceneOptions::Light::Back ? "back" : "front", so.thickness_mm,
                   e.dot(r.P.ldlt().solve(e)), r.diagnostics.rms_mm / tr.edge_sigma_mm, r.diagnostics.clutter_touching,
                   r.diagnostics.opening_px, std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2)), e.x(), e.y(), e.z(),
                   e_image.x(), e_image.y(), e_image.z(), nees_image, r.diagnostics.offset_mm / r.diagnostics.mm_per_px,
-                  r.diagnostics.band, r.diagnostics.inlier_fraction, r.diagnostics.coverage);
+                  r.diagnostics.band, r.diagnostics.inlier_fraction, r.diagnostics.coverage,
+                  std::sqrt(r.diagnostics.P_image(0, 0)), std::sqrt(r.diagnostics.P_image(1, 1)), std::sqrt(r.diagnostics.P_image(2, 2)));
     const double ratio = r.diagnostics.rms_mm / std::max(tr.edge_sigma_mm, 1e-9);
     st.max_resid_ratio = std::max(st.max_resid_ratio, ratio);
     st.sum_resid_ratio += ratio;

@@ -136,8 +136,8 @@ TEST(PoseFit, LitWallBandShareStaysInItsRange) {
 }
 
 // The thick part's model error (FitOptions::parallax_error k): an error k p common to each wall,
-// p the parallax along the normal. On a 40 mm square whose four walls all have parallax p and
-// none faces the camera (its centre under the camera: the top bounds every wall), a shift d_j of
+// p the parallax along the normal. On a bright 40 mm square whose four walls all have parallax p
+// and none faces the camera (its centre under the camera: the top bounds every wall), a shift d_j of
 // wall j moves x by (d_right - d_left) / 2 once the uniform offset has taken their mean, so P
 // grows by (k p)^2 / 2 in x and in y and not in theta. The points have no noise, so P without the
 // term is zero and the difference is the term alone.
@@ -148,7 +148,7 @@ TEST(PoseFit, ParallaxModelErrorIsCommonToEachWall) {
   const PartIndex index(part);
   const double p = 0.5, k = 0.1;
   EdgeSet e;
-  e.silhouette = true;
+  e.silhouette = false;  // a bright top face (a silhouette's walls share one error: next test)
   e.eye_xy = Vec2::Zero();
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 200; ++j) {
@@ -177,6 +177,55 @@ TEST(PoseFit, ParallaxModelErrorIsCommonToEachWall) {
   EdgeSet thin = e;
   thin.foot.clear();
   EXPECT_LT(fit_pose(index, thin, Eigen::Vector3d::Zero(), fo).P.norm(), 1e-15);
+}
+
+// A silhouette's facing walls (FitOptions::silhouette_wall_share_sigma s): one share beta of the
+// parallax p common to every wall that faces the camera. A 40 mm square with the camera's centre
+// over (-100, 0): only its left wall faces the camera, so the foot bounds it and the top the
+// others. Moving the left wall's edge points outward by beta p (the band's pull) moves the
+// fitted x by -beta p / 2 (the uniform offset takes beta p / 4 of it); P grows by (s p / 2)^2
+// in x and by nothing in y or theta, and the fit's actual response says the same.
+TEST(PoseFit, SilhouetteWallShareIsCommonToTheFacingWalls) {
+  const std::vector<Vec2> c = {{-20, -20}, {20, -20}, {20, 20}, {-20, 20}};
+  Part part;
+  for (int i = 0; i < 4; ++i) part.outer.push_back(make_segment(c[i], c[(i + 1) % 4]));
+  const PartIndex index(part);
+  const double p = 0.4, s = 0.05, beta = 0.03;
+  auto edges = [&](double pull) {
+    EdgeSet e;
+    e.silhouette = true;
+    e.eye_xy = Vec2(-100, 0);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 200; ++j) {
+        const Vec2 a = c[i], b = c[(i + 1) % 4];
+        const Vec2 q = a + (b - a) * (j + 0.5) / 200;
+        const Vec2 away = Vec2((b - a).y(), -(b - a).x()).normalized();
+        const bool facing = away.dot(e.eye_xy - q) > 0;
+        // The seen edge (1 um outside, as above): the foot on the facing wall, its ray meeting the
+        // top's plane nearer the camera's foot, i.e. outward by p; the top elsewhere.
+        const Vec2 seen = q + (1e-3 + (facing ? pull : 0.0)) * away;
+        e.top.push_back(facing ? Vec2(seen + p * away) : seen);
+        e.foot.push_back(facing ? seen : Vec2(seen + p * away));
+        e.loop_of.push_back(0);
+      }
+    return e;
+  };
+  FitOptions fo;
+  fo.coarse_first = false;
+  fo.silhouette_wall_share_sigma = 0;
+  const FitResult without = fit_pose(index, edges(0), Eigen::Vector3d::Zero(), fo);
+  EXPECT_LT(without.P.norm(), 1e-15);
+  const FitResult pulled = fit_pose(index, edges(beta * p), Eigen::Vector3d::Zero(), fo);
+  EXPECT_NEAR(pulled.pose.x() - without.pose.x(), -beta * p / 2, 1e-7);
+  EXPECT_NEAR(pulled.pose.y() - without.pose.y(), 0.0, 1e-8);
+  EXPECT_NEAR(pulled.pose.z() - without.pose.z(), 0.0, 1e-9);
+  fo.silhouette_wall_share_sigma = s;
+  fo.parallax_error = 0.5;  // the bright face's per-wall term does not apply to a silhouette
+  const Eigen::Matrix3d dP = fit_pose(index, edges(0), Eigen::Vector3d::Zero(), fo).P - without.P;
+  EXPECT_NEAR(dP(0, 0), std::pow(s * p / 2, 2), 1e-10);
+  EXPECT_NEAR(dP(0, 0), std::pow(s / beta * (pulled.pose.x() - without.pose.x()), 2), 1e-9);
+  EXPECT_NEAR(dP(1, 1), 0.0, 1e-12);
+  EXPECT_NEAR(dP(2, 2), 0.0, 1e-12);
 }
 
 // The mirror map: a mirror-symmetric part's turned-over outline has a placement covering the
