@@ -151,7 +151,14 @@ TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, 
   const std::vector<cv::Point3f> obj = table_points(board, square_mm);
   TableExtrinsics ext;
   cv::solvePnP(obj, corners, K, dist, ext.rvec, ext.tvec_mm, false, cv::SOLVEPNP_ITERATIVE);
-  const PnpFit fit = fit_pnp_with_pixel_locking(obj, corners, ext.rvec, ext.tvec_mm, K, dist, lopt);
+  if (!std::isfinite(cv::norm(ext.rvec)) || !std::isfinite(cv::norm(ext.tvec_mm)))
+    throw InputError(located(name, 0, "the board pose (solvePnP) did not converge: check the camera's intrinsics"));
+  PnpFit fit;
+  try {
+    fit = fit_pnp_with_pixel_locking(obj, corners, ext.rvec, ext.tvec_mm, K, dist, lopt);
+  } catch (const InputError& e) {
+    throw InputError(located(name, 0, e.what()));  // which board image it was
+  }
   ext.rvec = fit.rvec, ext.tvec_mm = fit.tvec_mm;
   ext.rms_px = view_rms(obj, corners, ext.rvec, ext.tvec_mm, K, dist);
   ext.cov = fit.cov;

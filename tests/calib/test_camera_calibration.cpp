@@ -1,6 +1,8 @@
 // Calibration on OpenCV's own sample views must reproduce OpenCV's published result for them.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -111,6 +113,15 @@ TEST(CameraCalibration, TableExtrinsicsMatchTheViewPose) {
   EXPECT_THROW(table_extrinsics(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), "black.png", cv::Size(9, 6), 25.0, r.K,
                                 r.dist),
                InputError);
+  // Intrinsics that make the board pose fit fail: the error names the image, whichever fit it was.
+  cv::Vec<double, 5> bad_dist = r.dist;
+  bad_dist[0] = std::numeric_limits<double>::quiet_NaN();
+  try {
+    table_extrinsics(images[0], "table_view.png", cv::Size(9, 6), 25.0, r.K, bad_dist);
+    ADD_FAILURE() << "a NaN distortion coefficient gave a board pose";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("table_view.png: "), std::string::npos) << e.what();
+  }
 }
 
 // A large view is searched at a reduced scale and refined at full resolution: OpenCV's first
