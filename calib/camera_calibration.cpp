@@ -151,8 +151,6 @@ TableExtrinsics table_extrinsics(const cv::Mat& image, const std::string& name, 
   const std::vector<cv::Point3f> obj = table_points(board, square_mm);
   TableExtrinsics ext;
   cv::solvePnP(obj, corners, K, dist, ext.rvec, ext.tvec_mm, false, cv::SOLVEPNP_ITERATIVE);
-  if (!std::isfinite(cv::norm(ext.rvec)) || !std::isfinite(cv::norm(ext.tvec_mm)))
-    throw InputError(located(name, 0, "the board pose (solvePnP) did not converge: check the camera's intrinsics"));
   PnpFit fit;
   try {
     fit = fit_pnp_with_pixel_locking(obj, corners, ext.rvec, ext.tvec_mm, K, dist, lopt);
