@@ -49,9 +49,10 @@ struct LocateOptions {
   /// since the thick parts' own term (FitOptions::parallax_error) carries their share.
   double edge_bias_px = 0.015;
   /// The same for a silhouette (back light, a dark part on a bright table), whose facing walls'
-  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.005 px, which brings the thin
-  /// back-lit parts' NEES (t < 2.5 mm, where that term is small) from 4.7 to 4.0 on the held-out
-  /// set and 3.6 to 2.8 on the third unseen one.
+  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.005 px. With it (and that term
+  /// raised from 0.04 to 0.05 in the same step) the thin back-lit parts' NEES (t < 2.5 mm, where
+  /// the wall term is small) went from 4.7 to 4.0 on the held-out set and 3.6 to 2.8 on the
+  /// third unseen one.
   double silhouette_edge_bias_px = 0.005;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
   bool use_extrinsics_covariance = true;
