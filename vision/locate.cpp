@@ -441,13 +441,16 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   res.ambiguous = res.candidates.size() > 1;
 
   const Eigen::DiagonalMatrix<double, 3> to_deg(1.0, 1.0, kDeg);
-  dg.P_image = to_deg * best.fit.P * to_deg;
+  dg.P_image_residuals = to_deg * best.fit.P_residuals * to_deg;
+  dg.P_image_walls = to_deg * best.fit.P_walls * to_deg;
+  dg.d_pose_d_wall_share = to_deg * best.fit.d_pose_d_wall_share;
   const double edge_bias_px = edges.silhouette ? o.silhouette_edge_bias_px : o.edge_bias_px;
   if (edge_bias_px > 0) {
     const double b = edge_bias_px * gsd;  // a common shift of every edge point moves the pose by it
-    dg.P_image(0, 0) += b * b;
-    dg.P_image(1, 1) += b * b;
+    dg.P_image_edge_bias(0, 0) = b * b;
+    dg.P_image_edge_bias(1, 1) = b * b;
   }
+  dg.P_image = dg.P_image_residuals + dg.P_image_walls + dg.P_image_edge_bias;
   Eigen::Matrix3d P_cal = Eigen::Matrix3d::Zero();
   if (o.use_extrinsics_covariance && cam.has_extrinsics_cov()) {
     const Eigen::Matrix<double, 3, 6> G = to_deg * best.fit.d_pose_d_extrinsics;

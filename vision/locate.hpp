@@ -102,6 +102,15 @@ struct LocateDiagnostics {
   double mirrored_sigma_mm = 0, mirrored_coverage = 0;  // the other face's fit
   Eigen::Matrix3d P_image = Eigen::Matrix3d::Zero();        // P's part from the image fit
   Eigen::Matrix3d P_calibration = Eigen::Matrix3d::Zero();  // from the camera file (extrinsics, rms)
+  /// P_image's terms (mm^2, mm deg, deg^2; P_image = their sum): the residuals' block sandwich,
+  /// the thick part's wall models and the common edge bias (edge_bias_px, silhouette_edge_bias_px).
+  Eigen::Matrix3d P_image_residuals = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d P_image_walls = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d P_image_edge_bias = Eigen::Matrix3d::Zero();
+  /// Back light, t > 0: how the pose (x_mm, y_mm, theta_deg) moves per unit of the facing walls'
+  /// common share beta (every foot-bounded edge seen outward by beta p); P_image_walls =
+  /// sigma^2 d d'. A known beta (material, light) corrects the pose by beta d.
+  Eigen::Vector3d d_pose_d_wall_share = Eigen::Vector3d::Zero();
   /// d pose (x_mm, y_mm, theta_deg) / d (rvec rad, tvec mm) of the camera the image is
   /// back-projected with (zero without use_extrinsics_covariance or a camera covariance): a
   /// camera that really lies at its calibration plus dxi gives the pose -G dxi off (the points

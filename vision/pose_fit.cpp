@@ -372,7 +372,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   const Eigen::Matrix3d Pw3 = P_white.topLeftCorner<3, 3>();
   res.correlation_inflation = (P_sandwich.topLeftCorner<3, 3>() * Pw3.inverse()).trace() / 3.0;
   // Never below white noise: a sandwich from few blocks can come out small by chance.
-  res.P = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
+  res.P_residuals = res.correlation_inflation >= 1 ? Eigen::Matrix3d(P_sandwich.topLeftCorner<3, 3>()) : Pw3;
   if (e.foot.size() == n) {
     // A thick part's seen edge is modelled from its parallax p (top minus foot along the
     // outline's normal), and the models hold only to a fraction of p. The residuals cannot show
@@ -381,7 +381,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     // -Hi g per unit, g = sum of w J' (d r / d unit) = sum of w J' side (shift per unit).
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(res.pose.z()).toRotationMatrix();
     auto parallax = [&](size_t i) { return std::abs((R * match[i].away).dot(e.top[i] - e.foot[i])); };
-    if (e.silhouette && o.silhouette_wall_share_sigma > 0) {
+    if (e.silhouette) {
       // A silhouette's facing wall is a band of width p between the foot and the top edge, dark
       // but not at the top's level: it moves the half-level crossing by a share beta of p, the
       // same beta on every wall of the part (one material, one light). One error common to all
@@ -389,8 +389,11 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       VecU g = VecU::Zero();
       for (size_t i = 0; i < n; ++i)
         if (in[i] && on_foot[i]) g += w[i] * J[i].transpose() * (-J[i](3) * parallax(i));  // J(3) = -side
-      const VecU d = Hi * g;
-      res.P += std::pow(o.silhouette_wall_share_sigma, 2) * (d * d.transpose()).topLeftCorner<3, 3>();
+      // A seen point moved outward by beta p changes its residual by beta side p, so the
+      // Gauss-Newton step moves the unknowns by -beta Hi g.
+      const VecU d = -Hi * g;
+      res.d_pose_d_wall_share = d.head<3>();
+      res.P_walls = std::pow(o.silhouette_wall_share_sigma, 2) * (d * d.transpose()).topLeftCorner<3, 3>();
     } else if (!e.silhouette && o.parallax_error > 0) {
       // A bright top face: the lit band's share is fitted, common to the walls; each wall's own
       // departure from it, an error parallax_error * p common to that wall (a primitive of the
@@ -402,9 +405,10 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       MatU S = MatU::Zero();
       for (const auto& loop : g_wall)
         for (const VecU& g : loop) S += g * g.transpose();
-      res.P += o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
+      res.P_walls = o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
     }
   }
+  res.P = res.P_residuals + res.P_walls;
   if (!e.d_extrinsics.empty()) {
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
     Eigen::Matrix<double, kU, 6> b = Eigen::Matrix<double, kU, 6>::Zero();

@@ -133,6 +133,14 @@ EdgeSet every_nth(const EdgeSet& edges, int every);
 struct FitResult {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x_mm, y_mm, theta_rad
   Eigen::Matrix3d P = Eigen::Matrix3d::Zero();     // mm^2, mm rad, rad^2 (image noise and its structure)
+  /// P's two parts: the residuals' (the block sandwich, never below white noise) and the thick
+  /// part's wall models (FitOptions::silhouette_wall_share_sigma or parallax_error); P = sum.
+  Eigen::Matrix3d P_residuals = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d P_walls = Eigen::Matrix3d::Zero();
+  /// A silhouette's facing walls (t > 0): how the pose (x_mm, y_mm, theta_rad) moves when every
+  /// foot-bounded edge point is seen outward by beta p (p its parallax), per unit of beta, the
+  /// walls' common share. Zero for a bright face or t = 0. P_walls = sigma^2 d d'.
+  Eigen::Vector3d d_pose_d_wall_share = Eigen::Vector3d::Zero();
   Eigen::Matrix<double, 3, 6> d_pose_d_extrinsics = Eigen::Matrix<double, 3, 6>::Zero();
   double sigma_mm = 0;                             // robust sigma of the residuals
   double rms_mm = 0;                               // RMS of the inliers' residuals

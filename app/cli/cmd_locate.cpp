@@ -113,6 +113,11 @@ void add_locate_command(CLI::App& app) {
                         {"mirrored_sigma_mm", d.mirrored_sigma_mm},
                         {"mirrored_coverage", d.mirrored_coverage},
                         {"P_image", mat3(d.P_image)},
+                        {"P_image_terms",
+                         {{"residuals", mat3(d.P_image_residuals)},
+                          {"walls", mat3(d.P_image_walls)},
+                          {"edge_bias", mat3(d.P_image_edge_bias)}}},
+                        {"d_pose_d_wall_share", vec3(d.d_pose_d_wall_share)},
                         {"P_calibration", mat3(d.P_calibration)}};
     j["units"] = {{"pose", "x_mm, y_mm, theta_deg: part frame in the table frame"}, {"P", "mm^2, mm deg, deg^2"}};
     j["warnings"] = warnings;

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "app/io/camera_yaml.hpp"
 #include "tests/app/sram_cli_run.hpp"
@@ -89,6 +90,46 @@ TEST_F(LocateCli, MaxSigmaOptionsSetTheUncertaintyRefusal) {
   const CliRun bad2 = locate("--max-sigma-deg nan");
   EXPECT_NE(bad2.status, 0);
   EXPECT_NE(bad2.err.find("--max-sigma-deg"), std::string::npos) << bad2.err;
+}
+
+// diagnostics.P_image_terms: P_image is the sum of the residuals', the walls' and the edge bias's
+// terms; the edge bias is (edge_bias_px mm_per_px)^2 in x and y alone (0.015 px for a bright
+// face, 0.005 for a silhouette); a flat part has no wall term, the same image read as a 3 mm part
+// has one, and for a silhouette it is sigma^2 d d' with d = d_pose_d_wall_share, sigma 0.05.
+TEST_F(LocateCli, ImageCovarianceIsTheSumOfItsTerms) {
+  for (const char* extra : {"", "--thickness 3"}) {
+    const CliRun r = locate(extra);
+    ASSERT_EQ(r.status, 0) << extra << ": " << r.err;
+    const nlohmann::json d = nlohmann::json::parse(r.out)["diagnostics"];
+    const nlohmann::json& t = d["P_image_terms"];
+    double scale = 0;
+    for (int k = 0; k < 9; ++k) scale = std::max(scale, std::abs(d["P_image"][k / 3][k % 3].get<double>()));
+    ASSERT_GT(scale, 0) << extra;
+    for (int k = 0; k < 9; ++k) {
+      const int a = k / 3, b = k % 3;
+      const double sum = t["residuals"][a][b].get<double>() + t["walls"][a][b].get<double>() + t["edge_bias"][a][b].get<double>();
+      EXPECT_NEAR(d["P_image"][a][b].get<double>(), sum, 1e-12 * scale) << extra << " element " << k;
+    }
+    const double bias_mm = (d["bright_part"].get<bool>() ? 0.015 : 0.005) * d["mm_per_px"].get<double>();
+    EXPECT_NEAR(t["edge_bias"][0][0].get<double>(), bias_mm * bias_mm, 1e-15) << extra;
+    EXPECT_NEAR(t["edge_bias"][1][1].get<double>(), bias_mm * bias_mm, 1e-15) << extra;
+    EXPECT_EQ(t["edge_bias"][2][2].get<double>(), 0.0) << extra;
+    EXPECT_GT(t["residuals"][0][0].get<double>(), 0.0) << extra;
+    const double walls_x = t["walls"][0][0].get<double>();
+    const std::vector<double> dw = d["d_pose_d_wall_share"].get<std::vector<double>>();
+    ASSERT_EQ(dw.size(), 3u);
+    if (std::string(extra).empty()) {
+      EXPECT_EQ(walls_x, 0.0);
+      EXPECT_EQ(dw[0], 0.0);
+    } else {
+      EXPECT_GT(walls_x, 0.0);
+      if (!d["bright_part"].get<bool>()) {
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b)
+            EXPECT_NEAR(t["walls"][a][b].get<double>(), 0.0025 * dw[a] * dw[b], 1e-9 * scale) << a << b;
+      }
+    }
+  }
 }
 
 }  // namespace

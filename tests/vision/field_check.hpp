@@ -36,6 +36,11 @@ struct FieldStats {
   int calibrations = 0;
   Eigen::Vector3d calib_tvec_sd_sum = Eigen::Vector3d::Zero();
   double calib_nees_sum = 0;
+  // Back-lit thick parts: the image's position error against d = d_pose_d_wall_share, summed
+  // (sum e.d, d.d, e.e over x and y): the walls' share beta the errors show, sum e.d / sum d.d,
+  // and their correlation; reported, not asserted.
+  int walls_n = 0;
+  double walls_ed = 0, walls_dd = 0, walls_ee = 0;
   std::map<std::string, int> causes;
 };
 
@@ -156,17 +161,28 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
     const double nees_image = e_image.dot(r.diagnostics.P_image.ldlt().solve(e_image));
     st.max_xy_image = std::max(st.max_xy_image, e_image.head<2>().norm());
     st.nees_image_sum += nees_image;
+    const Eigen::Vector2d dw = r.diagnostics.d_pose_d_wall_share.head<2>();
+    if (dw.squaredNorm() > 0) {
+      ++st.walls_n;
+      st.walls_ed += e_image.head<2>().dot(dw);
+      st.walls_dd += dw.squaredNorm();
+      st.walls_ee += e_image.head<2>().squaredNorm();
+    }
     st.max_xy = std::max(st.max_xy, e.head<2>().norm());
     st.max_th = std::max(st.max_th, std::abs(e.z()));
     st.nees_sum += e.dot(r.P.ldlt().solve(e));
     if (std::getenv("SRAM_FIELD_VERBOSE"))
-      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f offset %.3f px band %.2f inliers %.2f coverage %.2f sd_image %.4f %.4f %.5f\n", seed,
+      std::printf("seed %u%s area %.0f light %s t %.1f NEES %.2f resid %.2f clutter %d opening %.0f sd %.3f %.3f %.4f err %.3f %.3f %.4f image err %.4f %.4f %.5f NEES %.2f offset %.3f px band %.2f inliers %.2f coverage %.2f sd_image %.4f %.4f %.5f sd_residuals %.4f %.4f %.5f sd_walls %.4f %.4f %.5f d_wall %.4f %.4f %.5f\n", seed,
                   so.upside_down ? " (turned over)" : "", r.diagnostics.area_ratio, so.light == SceneOptions::Light::Back ? "back" : "front", so.thickness_mm,
                   e.dot(r.P.ldlt().solve(e)), r.diagnostics.rms_mm / tr.edge_sigma_mm, r.diagnostics.clutter_touching,
                   r.diagnostics.opening_px, std::sqrt(r.P(0, 0)), std::sqrt(r.P(1, 1)), std::sqrt(r.P(2, 2)), e.x(), e.y(), e.z(),
                   e_image.x(), e_image.y(), e_image.z(), nees_image, r.diagnostics.offset_mm / r.diagnostics.mm_per_px,
                   r.diagnostics.band, r.diagnostics.inlier_fraction, r.diagnostics.coverage,
-                  std::sqrt(r.diagnostics.P_image(0, 0)), std::sqrt(r.diagnostics.P_image(1, 1)), std::sqrt(r.diagnostics.P_image(2, 2)));
+                  std::sqrt(r.diagnostics.P_image(0, 0)), std::sqrt(r.diagnostics.P_image(1, 1)), std::sqrt(r.diagnostics.P_image(2, 2)),
+                  std::sqrt(r.diagnostics.P_image_residuals(0, 0)), std::sqrt(r.diagnostics.P_image_residuals(1, 1)),
+                  std::sqrt(r.diagnostics.P_image_residuals(2, 2)), std::sqrt(r.diagnostics.P_image_walls(0, 0)),
+                  std::sqrt(r.diagnostics.P_image_walls(1, 1)), std::sqrt(r.diagnostics.P_image_walls(2, 2)), dw.x(), dw.y(),
+                  r.diagnostics.d_pose_d_wall_share.z());
     const double ratio = r.diagnostics.rms_mm / std::max(tr.edge_sigma_mm, 1e-9);
     st.max_resid_ratio = std::max(st.max_resid_ratio, ratio);
     st.sum_resid_ratio += ratio;
@@ -263,6 +279,10 @@ inline void print(const char* name, const FieldStats& st) {
               nees_hi(std::max(st.located, 1)), st.sum_resid_ratio / std::max(st.located, 1), st.max_resid_ratio);
   std::printf("  the image's share (error less the calibration draw's): max %.4f mm, mean NEES against P_image %.2f\n",
               st.max_xy_image, st.nees_image_sum / std::max(st.located, 1));
+  if (st.walls_n && st.walls_dd > 0 && st.walls_ee > 0)
+    std::printf("  back-lit thick parts: %d, the walls' share their image errors show %.4f (error = share * d_pose_d_wall_share, least squares; "
+                "correlation %.2f; P takes it as 1-sigma 0.05)\n",
+                st.walls_n, st.walls_ed / st.walls_dd, st.walls_ed / std::sqrt(st.walls_dd * st.walls_ee));
   if (st.calibrations)
     std::printf("  table calibrations: %d, mean tvec 1-sigma %.4f %.4f %.4f mm, mean NEES of their error (6 dof) %.2f\n",
                 st.calibrations, st.calib_tvec_sd_sum.x() / st.calibrations, st.calib_tvec_sd_sum.y() / st.calibrations,

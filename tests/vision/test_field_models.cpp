@@ -219,6 +219,11 @@ TEST(PoseFit, SilhouetteWallShareIsCommonToTheFacingWalls) {
   EXPECT_NEAR(pulled.pose.x() - without.pose.x(), -beta * p / 2, 1e-7);
   EXPECT_NEAR(pulled.pose.y() - without.pose.y(), 0.0, 1e-8);
   EXPECT_NEAR(pulled.pose.z() - without.pose.z(), 0.0, 1e-9);
+  // The pose's response per unit share, as the fit reports it: the pulled fit's move over beta.
+  EXPECT_NEAR(without.d_pose_d_wall_share.x(), (pulled.pose.x() - without.pose.x()) / beta, 1e-6);
+  EXPECT_NEAR(without.d_pose_d_wall_share.x(), -p / 2, 1e-6);
+  EXPECT_NEAR(without.d_pose_d_wall_share.y(), 0.0, 1e-7);
+  EXPECT_NEAR(without.d_pose_d_wall_share.z(), 0.0, 1e-8);
   fo.silhouette_wall_share_sigma = s;
   fo.parallax_error = 0.5;  // the bright face's per-wall term does not apply to a silhouette
   const Eigen::Matrix3d dP = fit_pose(index, edges(0), Eigen::Vector3d::Zero(), fo).P - without.P;
@@ -226,6 +231,10 @@ TEST(PoseFit, SilhouetteWallShareIsCommonToTheFacingWalls) {
   EXPECT_NEAR(dP(0, 0), std::pow(s / beta * (pulled.pose.x() - without.pose.x()), 2), 1e-9);
   EXPECT_NEAR(dP(1, 1), 0.0, 1e-12);
   EXPECT_NEAR(dP(2, 2), 0.0, 1e-12);
+  // The wall term is P_walls, on top of the residuals' P_residuals.
+  const FitResult with = fit_pose(index, edges(0), Eigen::Vector3d::Zero(), fo);
+  EXPECT_LT((with.P - with.P_residuals - with.P_walls).norm(), 1e-18);
+  EXPECT_LT((with.P_walls - dP).norm(), 1e-12);
 }
 
 // The mirror map: a mirror-symmetric part's turned-over outline has a placement covering the
