@@ -137,6 +137,10 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
                      " does not match the camera's " + std::to_string(cam.width) + "x" + std::to_string(cam.height));
   if (!(o.thickness_mm >= 0) || !std::isfinite(o.thickness_mm))
     throw InputError("part: thickness must be a finite value >= 0 mm");
+  if (!(std::abs(o.silhouette_wall_share) <= 0.5))
+    throw InputError("options: silhouette_wall_share must lie within -0.5..0.5");
+  if (!(o.fit.silhouette_wall_share_sigma >= 0) || !std::isfinite(o.fit.silhouette_wall_share_sigma))
+    throw InputError("options: silhouette_wall_share_sigma must be a finite value >= 0");
   const double t = o.thickness_mm;
   const AreaMoments cad = cad_moments(part);
   if (!(cad.area > 0)) throw InputError("part: outline encloses no area");
@@ -444,6 +448,8 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   dg.P_image_residuals = to_deg * best.fit.P_residuals * to_deg;
   dg.P_image_walls = to_deg * best.fit.P_walls * to_deg;
   dg.d_pose_d_wall_share = to_deg * best.fit.d_pose_d_wall_share;
+  // A known wall share: the seen edge's part of it taken off the pose, to first order.
+  res.pose -= o.silhouette_wall_share * dg.d_pose_d_wall_share;
   const double edge_bias_px = edges.silhouette ? o.silhouette_edge_bias_px : o.edge_bias_px;
   if (edge_bias_px > 0) {
     const double b = edge_bias_px * gsd;  // a common shift of every edge point moves the pose by it

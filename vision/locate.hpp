@@ -54,6 +54,13 @@ struct LocateOptions {
   /// the wall term is small) went from 4.7 to 4.0 on the held-out set and 3.6 to 2.8 on the
   /// third unseen one.
   double silhouette_edge_bias_px = 0.005;
+  /// A silhouette's facing walls (back light, t > 0) move the seen edge outward by a share beta
+  /// of their parallax, one beta for a material and light (FitOptions::silhouette_wall_share_sigma).
+  /// 0: not known, P carries it as fit.silhouette_wall_share_sigma (0.05). Known (calibrated
+  /// from located parts of known pose: beta = sum e.d / sum d.d over their pose errors e and
+  /// d = LocateDiagnostics::d_pose_d_wall_share), the pose is corrected by -beta d and
+  /// fit.silhouette_wall_share_sigma is set to its calibration's 1-sigma. |beta| <= 0.5.
+  double silhouette_wall_share = 0;
   /// Propagate the camera file's table_extrinsics covariance into P (when it has one).
   bool use_extrinsics_covariance = true;
   /// Both faces are tried; the mirrored face is "clearly better" when its outline coverage is

@@ -1,5 +1,5 @@
 // sram locate IMAGE --part PART.dxf --camera CAMERA.yaml [--thickness MM] [--max-sigma-mm MM]
-// [--max-sigma-deg DEG] [--out FILE]: marker-free
+// [--max-sigma-deg DEG] [--wall-share BETA] [--wall-share-sigma S] [--out FILE]: marker-free
 // pose of the part from one camera image (vision/locate.hpp), printed as JSON in mm and deg. An
 // upside-down part or a fit that fails the quality test prints the JSON with "pose": null and the
 // reason, and exits non-zero.
@@ -28,6 +28,9 @@ void add_locate_command(CLI::App& app) {
     // The uncertainty refusal's limits (LocateOptions; 0: no limit).
     double max_sigma_mm = LocateOptions{}.max_position_sigma_mm;
     double max_sigma_deg = LocateOptions{}.max_angle_sigma_deg;
+    // A silhouette's facing walls' share, when calibrated (LocateOptions::silhouette_wall_share).
+    double wall_share = 0;
+    double wall_share_sigma = FitOptions{}.silhouette_wall_share_sigma;
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("locate", "Pose of the part on the table from one camera image (no markers)");
@@ -46,6 +49,13 @@ void add_locate_command(CLI::App& app) {
   cmd->add_option("--max-sigma-deg", args->max_sigma_deg,
                   "Refuse a pose whose angle 1-sigma exceeds this, deg (0: no limit; default 0.0167, a third of 0.05 deg)")
       ->check(at_least(0, 360));
+  cmd->add_option("--wall-share", args->wall_share,
+                  "Back light, thick part: the share of their parallax by which the walls facing the camera move the "
+                  "seen edge outward, when calibrated for the material and light (default 0: unknown)")
+      ->check(at_least(-0.5, 0.5));
+  cmd->add_option("--wall-share-sigma", args->wall_share_sigma,
+                  "1-sigma of --wall-share (default 0.05, for an unknown share)")
+      ->check(at_least(0, 1));
   cmd->add_option("--out", args->out, "Write the JSON here instead of printing it");
   cmd->callback([args] {
     const CameraModel cam = read_camera_yaml(args->camera);
@@ -58,6 +68,8 @@ void add_locate_command(CLI::App& app) {
     opt.thickness_mm = args->thickness;
     opt.max_position_sigma_mm = args->max_sigma_mm;
     opt.max_angle_sigma_deg = args->max_sigma_deg;
+    opt.silhouette_wall_share = args->wall_share;
+    opt.fit.silhouette_wall_share_sigma = args->wall_share_sigma;
     LocateResult r;
     std::string refusal;
     auto name_file = [&](const std::string& what) {

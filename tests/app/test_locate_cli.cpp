@@ -92,6 +92,41 @@ TEST_F(LocateCli, MaxSigmaOptionsSetTheUncertaintyRefusal) {
   EXPECT_NE(bad2.err.find("--max-sigma-deg"), std::string::npos) << bad2.err;
 }
 
+// --wall-share BETA [--wall-share-sigma S]: a calibrated share moves a silhouette's pose by
+// -BETA d (d = diagnostics.d_pose_d_wall_share) and scales the walls' term by (S / 0.05)^2; a
+// bright face has no such term and keeps its pose; a share beyond 0.5 or NaN is refused naming
+// the option.
+TEST_F(LocateCli, WallShareCorrectsASilhouettesPose) {
+  for (const char* polarity : {"silhouette", "bright"}) {
+    sram::RenderOptions ro;
+    ro.bright_part = std::string(polarity) == "bright";
+    ASSERT_TRUE(cv::imwrite(image_, sram::render_part(sram::app::load_part(dxf_, -1), Eigen::Vector3d(-75.0, -45.0, 5.0),
+                                                      sram::app::read_camera_yaml(camera_), ro)));
+    const CliRun base = locate("--thickness 3");
+    ASSERT_EQ(base.status, 0) << polarity << ": " << base.err;
+    const CliRun known = locate("--thickness 3 --wall-share 0.05 --wall-share-sigma 0.01");
+    ASSERT_EQ(known.status, 0) << polarity << ": " << known.err;
+    const nlohmann::json a = nlohmann::json::parse(base.out), b = nlohmann::json::parse(known.out);
+    EXPECT_EQ(a["diagnostics"]["bright_part"].get<bool>(), std::string(polarity) == "bright");
+    const std::vector<double> d = a["diagnostics"]["d_pose_d_wall_share"].get<std::vector<double>>();
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(b["pose"][k].get<double>(), a["pose"][k].get<double>() - 0.05 * d[k], 1e-9) << polarity << " " << k;
+    const double wa = a["diagnostics"]["P_image_terms"]["walls"][0][0], wb = b["diagnostics"]["P_image_terms"]["walls"][0][0];
+    if (std::string(polarity) == "silhouette") {
+      EXPECT_GT(std::hypot(d[0], d[1]), 1e-3) << "a 3 mm part off the camera's axis has facing walls";
+      EXPECT_NEAR(wb, wa * 0.04, 1e-6 * wa);
+    } else {
+      EXPECT_EQ(d[0], 0.0);
+      EXPECT_EQ(wb, wa);
+    }
+  }
+  for (const char* bad : {"--wall-share 0.6", "--wall-share nan", "--wall-share-sigma -1"}) {
+    const CliRun r = locate(bad);
+    EXPECT_NE(r.status, 0) << bad;
+    EXPECT_NE(r.err.find(std::string(bad).substr(0, std::string(bad).find(' '))), std::string::npos) << bad << ": " << r.err;
+  }
+}
+
 // diagnostics.P_image_terms: P_image is the sum of the residuals', the walls' and the edge bias's
 // terms; the edge bias is (edge_bias_px mm_per_px)^2 in x and y alone (0.015 px for a bright
 // face, 0.005 for a silhouette); a flat part has no wall term, the same image read as a 3 mm part

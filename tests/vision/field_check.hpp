@@ -117,6 +117,11 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   if (dump || std::getenv("SRAM_FIELD_DUMP")) cv::imwrite("/tmp/vis/scene_" + std::to_string(seed) + ".png", img);
   LocateOptions lo_opt;
   lo_opt.thickness_mm = so.thickness_mm;
+  // A calibrated walls' share (LocateOptions::silhouette_wall_share) and its 1-sigma, e.g. the
+  // development set's: SRAM_FIELD_WALL_SHARE=0.033 SRAM_FIELD_WALL_SHARE_SIGMA=0.015.
+  if (std::getenv("SRAM_FIELD_WALL_SHARE")) lo_opt.silhouette_wall_share = std::atof(std::getenv("SRAM_FIELD_WALL_SHARE"));
+  if (std::getenv("SRAM_FIELD_WALL_SHARE_SIGMA"))
+    lo_opt.fit.silhouette_wall_share_sigma = std::atof(std::getenv("SRAM_FIELD_WALL_SHARE_SIGMA"));
   ++st.n;
   st.flipped_expected += so.upside_down && asymmetric;
   try {
