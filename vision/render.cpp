@@ -24,11 +24,11 @@ namespace {
 
 // The loop at the pose, projected into the image (px, distorted).
 std::vector<cv::Point2d> image_polygon(const Loop& loop, const Eigen::Vector3d& pose, const CameraModel& cam,
-                                       double step_mm) {
+                                       double step_mm, double height_mm) {
   const Eigen::Rotation2Dd R(pose.z() * M_PI / 180.0);
   std::vector<Eigen::Vector2d> pts = densify(loop, step_mm);
   for (auto& p : pts) p = R * p + pose.head<2>();
-  return project(cam, pts);
+  return project(cam, pts, height_mm);
 }
 
 // Adds to `coverage` the fraction of each pixel inside the polygons (even-odd: holes are the
@@ -75,13 +75,14 @@ cv::Mat render_parts(const std::vector<Part>& parts, const std::vector<Eigen::Ve
                      const CameraModel& cam, const RenderOptions& o) {
   validate_camera(cam);
   if (parts.size() != poses.size()) throw InputError("render: one pose per part is needed");
+  if (!(o.height_mm >= 0) || !std::isfinite(o.height_mm)) throw InputError("render: height_mm must be a finite value >= 0");
   const int S = std::max(1, o.supersample);
   cv::Mat coverage(cam.height, cam.width, CV_32F, cv::Scalar(0));
   for (size_t i = 0; i < parts.size(); ++i) {
     // Outline sampled at ~1/8 px: the chords then deviate from the projected arcs by < 1e-3 px.
     const double step = 0.125 * mm_per_px(cam, poses[i].head<2>());
-    std::vector<std::vector<cv::Point2d>> loops{image_polygon(parts[i].outer, poses[i], cam, step)};
-    for (const Loop& h : parts[i].holes) loops.push_back(image_polygon(h, poses[i], cam, step));
+    std::vector<std::vector<cv::Point2d>> loops{image_polygon(parts[i].outer, poses[i], cam, step, o.height_mm)};
+    for (const Loop& h : parts[i].holes) loops.push_back(image_polygon(h, poses[i], cam, step, o.height_mm));
     add_coverage(coverage, loops, S);
   }
   cv::min(coverage, 1.0, coverage);  // parts that touch

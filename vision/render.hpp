@@ -22,6 +22,9 @@ struct RenderOptions {
   bool clutter = false;         // chips, screws and stains on the table, away from the part
   int clutter_count = 10;
   double clutter_margin_px = 15.0;  // clutter keeps at least this far from any part
+  /// The outline drawn on the plane z = height_mm: a part of that thickness seen by its top face's
+  /// edge (no walls; vision/render_scene draws those).
+  double height_mm = 0.0;
   int supersample = 64;         // scanlines per pixel row for the coverage (exact along them; 1/128 px in y)
   unsigned seed = 1;
 };

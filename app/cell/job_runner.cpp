@@ -463,7 +463,9 @@ LocateReport JobRunner::locate() {
       if (!grabbed) rep.error = error;
     }
     if (grabbed) {
-      const LocateResult r = locate_part(image, part, cam);
+      LocateOptions opt;
+      opt.thickness_mm = s.part_thickness_mm;  // the job's part.thickness_mm: its top face's edge
+      const LocateResult r = locate_part(image, part, cam, opt);
       rep.pose_table = r.pose;
       rep.P_table = r.P;
       rep.ambiguous = r.ambiguous;

@@ -89,9 +89,10 @@ SimTwins camera_twin(const Scenario& job, const Part& part, const SimulationSetu
   const CameraModel model = scenario_camera(job, part);
   t.camera_model = [model](const CellConfig&) { return model; };
   const Eigen::Vector3d pose = true_table_pose(job, setup.rho_true);
-  t.camera = [model, part, pose, seed = job.seed](const CellConfig&) -> std::unique_ptr<CameraDevice> {
+  t.camera = [model, part, pose, seed = job.seed, thickness_mm = job.part_thickness_mm](const CellConfig&) -> std::unique_ptr<CameraDevice> {
     RenderOptions render;
     render.seed = seed;
+    render.height_mm = thickness_mm;  // a thick part's top face: the job's locate reads it there
     return std::make_unique<SimCamera>(model, std::vector<Part>{part}, std::vector<Eigen::Vector3d>{pose}, render);
   };
   return t;

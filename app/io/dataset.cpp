@@ -14,7 +14,6 @@
 #include "app/report/report.hpp"
 #include "app/sim/vision_seed.hpp"
 #include "registration/error.hpp"
-#include "vision/render.hpp"
 
 namespace sram::app {
 namespace {
@@ -76,9 +75,7 @@ void record_dataset(const SimulationReport& report, const std::string& dir_in) {
   // Camera: the image the live run's vision seed sees (same camera, pose and render seed).
   const CameraModel cam = scenario_camera(s, setup.part);
   write_camera_yaml(cam, (dir / "cam0" / "sensor.yaml").string());
-  RenderOptions render;
-  render.seed = s.seed;
-  const cv::Mat image = render_part(setup.part, true_table_pose(s, setup.rho_true), cam, render);
+  const cv::Mat image = vision_seed_image(setup, cam);
   const long long t_image = to_ns(samples.front().t_s);
   const std::string image_name = std::to_string(t_image) + ".png";
   if (!cv::imwrite((dir / "cam0" / "data" / image_name).string(), image, {cv::IMWRITE_PNG_COMPRESSION, 9}))

@@ -91,7 +91,9 @@ void seed(const Dataset& d, EvaluationResult* r) {
   const std::string& image = d.image_files.front();
   LocateResult located_pose;
   try {
-    located_pose = locate_part(d.first_image, d.part, d.camera);
+    LocateOptions opt;
+    opt.thickness_mm = s.part_thickness_mm;  // dataset.yaml's part.thickness_mm
+    located_pose = locate_part(d.first_image, d.part, d.camera, opt);
   } catch (const InputError& e) {
     throw InputError(located(image, 0, e.what()));
   }

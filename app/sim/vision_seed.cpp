@@ -52,9 +52,8 @@ VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, 
   return seed;
 }
 
-void seed_from_vision(SimulationSetup& setup) {
+cv::Mat vision_seed_image(const SimulationSetup& setup, const CameraModel& cam) {
   const Scenario& s = setup.scenario;
-  const CameraModel cam = scenario_camera(s, setup.part);
   cv::Mat image;
   const Eigen::Vector3d truth = true_table_pose(s, setup.rho_true);
   if (s.part_thickness_mm > 0) {
@@ -69,6 +68,13 @@ void seed_from_vision(SimulationSetup& setup) {
     render.seed = s.seed;
     image = render_part(setup.part, truth, cam, render);
   }
+  return image;
+}
+
+void seed_from_vision(SimulationSetup& setup) {
+  const Scenario& s = setup.scenario;
+  const CameraModel cam = scenario_camera(s, setup.part);
+  const cv::Mat image = vision_seed_image(setup, cam);
   LocateOptions opt;
   opt.thickness_mm = s.part_thickness_mm;
   LocateResult found;

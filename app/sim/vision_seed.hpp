@@ -7,6 +7,7 @@
 
 #include "app/sim/simulation.hpp"
 #include "vision/camera_model.hpp"
+#include <opencv2/core.hpp>
 
 namespace sram {
 struct LocateResult;
@@ -33,6 +34,11 @@ Eigen::Vector3d true_table_pose(const Scenario& s, const Vec4& rho_true);
 
 /// The scenario's camera (camera.file), or a default overhead camera of 0.3 mm/px at 1280x1024.
 CameraModel scenario_camera(const Scenario& s, const Part& part);
+
+/// The image the simulated camera takes of the true part: render_part for a flat part; for
+/// part.thickness_mm > 0 the realistic renderer's walls (front light, no clutter). The vision seed
+/// and the recorded dataset's cam0 image are this one.
+cv::Mat vision_seed_image(const SimulationSetup& setup, const CameraModel& cam);
 
 /// Replaces setup.rho_seed and setup.P_seed with the camera's estimate.
 void seed_from_vision(SimulationSetup& setup);

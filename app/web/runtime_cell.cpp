@@ -232,11 +232,13 @@ json RuntimeCell::locate() {
   const cv::Mat image = camera_.full_frame();
   Part part;
   CameraModel cam;
+  LocateOptions opt;
   {
     std::lock_guard<std::mutex> lock(m_);
     if (!job_loaded_) throw FieldErrors("job", "load a job first");
     part = part_;
     cam = camera_model_;
+    opt.thickness_mm = scenario_.part_thickness_mm;  // the job's part.thickness_mm: its top face's edge
   }
   if (runner()->status().running) throw FieldErrors("camera", "not while the job runs");
   if (image.empty()) throw FieldErrors("camera", "no image yet");
@@ -246,13 +248,13 @@ json RuntimeCell::locate() {
   // A poor or refused fit: is it the same part lying upside down? Its mirror image would then fit.
   auto mirror_fits = [&](double better_than) {
     try {
-      return locate_part(mirrored(image), part, cam).score > better_than;
+      return locate_part(mirrored(image), part, cam, opt).score > better_than;
     } catch (const InputError&) {
       return false;
     }
   };
   try {
-    const LocateResult r = locate_part(image, part, cam);
+    const LocateResult r = locate_part(image, part, cam, opt);
     j = merge_locate_json(j, r, part, cam, scale);
     j["status"] = r.ambiguous ? "ambiguous" : "found";
     if (r.score < 0.9) {

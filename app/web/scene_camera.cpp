@@ -78,6 +78,7 @@ void SceneCamera::render_locked() {
   const auto t0 = Clock::now();
   RenderOptions ro;
   ro.seed = scenario_.seed;
+  ro.height_mm = scenario_.part_thickness_mm;  // a thick part's top face
   const Eigen::Vector3d pose = app::true_table_pose(scenario_, app::rho_from_deg(scenario_.truth_rho));
   cv::Mat image;
   if (scene_ == "empty") {

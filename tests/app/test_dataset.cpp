@@ -145,6 +145,29 @@ TEST_F(DatasetTest, RecordsTheContractLayout) {
   EXPECT_NEAR(sum_t / n, 0.3 * report_->setup.scenario.force_desired_N, 0.1);
 }
 
+// A 3 mm part: the recorded image is the live seed's (its walls drawn) and `sram evaluate` locates
+// it with dataset.yaml's part.thickness_mm, so the seed is the live one. Located as flat, the top
+// face's edge would put it tenths of a millimetre off.
+TEST_F(DatasetTest, ThickPartRoundTripKeepsTheSeed) {
+  write(*root_ / "thick.yaml",
+        "part: {dxf: plate.dxf, thickness_mm: 3, nominal_pose: {x_mm: 220, y_mm: 160, theta_deg: 15}}\n"
+        "truth: {rho: [1.2, -0.8, 2.5, -0.4]}\n"
+        "prior: {source: vision, rho0: [0, 0, 0, 0], P0_sigma: [3, 3, 3, 2]}\n"
+        "process: {overlap_mm: 40}\n"
+        "seed: 7\n");
+  const Scenario s = load_scenario((*root_ / "thick.yaml").string());
+  const SimulationReport live = simulate(s, load_part(s.part_dxf, s.part_index), false);
+  record_dataset(live, (*root_ / "thick_recorded").string());
+  const Dataset ds = read_dataset((*root_ / "thick_recorded").string());
+  EXPECT_EQ(ds.scenario.part_thickness_mm, 3.0);
+  const EvaluationResult r = evaluate_dataset(ds);
+  expect_rho_near(r.rho_seed, live.setup.rho_seed, 1e-4, 1e-4);
+  // And the seed is near the truth (rho_true, rad inside): the top face read on its own plane.
+  EXPECT_NEAR(r.rho_seed[kDx], live.setup.rho_true[kDx], 0.05);
+  EXPECT_NEAR(r.rho_seed[kDy], live.setup.rho_true[kDy], 0.05);
+  EXPECT_NEAR(r.rho_seed[kTheta] * 180 / M_PI, live.setup.rho_true[kTheta] * 180 / M_PI, 0.05);
+}
+
 TEST_F(DatasetTest, RoundTripReproducesTheLiveRun) {
   const Dataset ds = read_dataset(recorded().string());
   const EvaluationResult r = evaluate_dataset(ds);

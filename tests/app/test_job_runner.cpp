@@ -237,6 +237,21 @@ TEST(JobRunner, TareRemovesTheSensorsStaticLoadOverTheProtocol) {
   EXPECT_TRUE(c.runner->wait_done(20));
 }
 
+// A job's part.thickness_mm reaches the cell's locate: the simulated camera draws the 3 mm part's
+// top face 3 mm up, and the job locates it there, where the flat job locates its flat part (the
+// same truth). Located as flat, the top face would be about 0.2-0.3 mm off (Render.HeightDraws...).
+TEST(JobRunner, LocateReadsTheJobsPartThickness) {
+  Cell flat = make_cell("flat_part");
+  const LocateReport a = flat.runner->locate();
+  ASSERT_TRUE(a.ok) << a.error;
+  Cell thick = make_cell("thick_part", {"part.thickness_mm=3"});
+  const LocateReport b = thick.runner->locate();
+  ASSERT_TRUE(b.ok) << b.error;
+  EXPECT_LT((a.pose_table.head<2>() - b.pose_table.head<2>()).norm(), 0.02)
+      << a.pose_table.transpose() << " / " << b.pose_table.transpose();
+  EXPECT_NEAR(a.pose_table.z(), b.pose_table.z(), 0.02);
+}
+
 TEST(JobRunner, CommandsAreRefusedWithAReasonAndRepeatedIdsAreHarmless) {
   Cell c = make_cell("refusals");
   CommandAnswer a = c.runner->command(PackmlCommand::Start, 10);

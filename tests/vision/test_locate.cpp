@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <cstdio>
 #include <random>
 
 #include "registration/error.hpp"
@@ -204,6 +205,35 @@ TEST(Locate, HolesBreakTheOutlineSymmetry) {
   EXPECT_FALSE(r.ambiguous);
   EXPECT_NEAR(std::remainder(r.pose.z() - truth.z(), 360.0), 0.0, 0.05);
   EXPECT_LT((r.pose.head<2>() - truth.head<2>()).norm(), 0.1);
+}
+
+// RenderOptions::height_mm draws the outline on the plane z = t, a thick part's top face: located
+// with thickness t it is found to the usual accuracy; located as a flat part, the outline
+// back-projected to the table is scaled by h / (h - t) about the camera's foot, so the pose is
+// off by about (position - foot) t / (h - t): 0.23 mm for the bracket 75 mm off the foot, 3 mm
+// thick, 1000 mm below the camera.
+TEST(Render, HeightDrawsTheTopFaceWhereLocateReadsIt) {
+  const Part part = bracket();
+  const CameraModel cam = overhead();
+  const Eigen::Vector3d truth(60, -45, 21);
+  RenderOptions ro;
+  ro.height_mm = 3.0;
+  const cv::Mat img = render_part(part, truth, cam, ro);
+  LocateOptions thick;
+  thick.thickness_mm = 3.0;
+  const LocateResult r = locate_part(img, part, cam, thick);
+  EXPECT_LT((r.pose.head<2>() - truth.head<2>()).norm(), 0.02);
+  EXPECT_NEAR(std::remainder(r.pose.z() - truth.z(), 360.0), 0.0, 0.02);
+  const LocateResult flat = locate_part(img, part, cam);
+  const Eigen::Vector3d eye = camera_centre(cam);
+  const double shift = (truth.head<2>() - eye.head<2>()).norm() * 3.0 / (eye.z() - 3.0);
+  EXPECT_GT(shift, 0.2);
+  std::printf("3 mm top face: located with thickness %.4f mm off, as flat %.4f mm (predicted %.4f)\n",
+              (r.pose.head<2>() - truth.head<2>()).norm(), (flat.pose.head<2>() - truth.head<2>()).norm(), shift);
+  EXPECT_NEAR((flat.pose.head<2>() - truth.head<2>()).norm(), shift, 0.25 * shift);
+  RenderOptions bad;
+  bad.height_mm = std::nan("");
+  EXPECT_THROW(render_part(part, truth, cam, bad), InputError);
 }
 
 void expect_error(const cv::Mat& img, const Part& part, const CameraModel& cam, const std::string& words) {
