@@ -19,6 +19,7 @@ struct RecipeField {
   const char* unit;
 };
 const RecipeField kRecipe[] = {
+    {"part.thickness_mm", "part thickness", "mm"},
     {"tool.diameter_mm", "tool diameter", "mm"},
     {"tool.stiffness_N_per_m", "contact stiffness", "N/m"},
     {"tool.stiffness_error", "stiffness error (rel. 1-sigma)", ""},
@@ -33,6 +34,7 @@ const RecipeField kRecipe[] = {
 }  // namespace
 
 double recipe_value(const app::Scenario& s, const std::string& key) {
+  if (key == "part.thickness_mm") return s.part_thickness_mm;
   if (key == "tool.diameter_mm") return s.tool_diameter_mm;
   if (key == "tool.stiffness_N_per_m") return s.tool_stiffness_N_per_m;
   if (key == "tool.stiffness_error") return s.tool_stiffness_error;
