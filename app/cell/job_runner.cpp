@@ -463,9 +463,7 @@ LocateReport JobRunner::locate() {
       if (!grabbed) rep.error = error;
     }
     if (grabbed) {
-      LocateOptions opt;
-      opt.thickness_mm = s.part_thickness_mm;  // the job's part.thickness_mm: its top face's edge
-      const LocateResult r = locate_part(image, part, cam, opt);
+      const LocateResult r = locate_part(image, part, cam, job_locate_options(s));
       rep.pose_table = r.pose;
       rep.P_table = r.P;
       rep.ambiguous = r.ambiguous;

@@ -91,9 +91,7 @@ void seed(const Dataset& d, EvaluationResult* r) {
   const std::string& image = d.image_files.front();
   LocateResult located_pose;
   try {
-    LocateOptions opt;
-    opt.thickness_mm = s.part_thickness_mm;  // dataset.yaml's part.thickness_mm
-    located_pose = locate_part(d.first_image, d.part, d.camera, opt);
+    located_pose = locate_part(d.first_image, d.part, d.camera, job_locate_options(s));  // dataset.yaml's keys
   } catch (const InputError& e) {
     throw InputError(located(image, 0, e.what()));
   }

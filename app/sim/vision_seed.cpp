@@ -52,6 +52,12 @@ VisionSeed seed_from_pose(const Scenario& s, const Eigen::Vector3d& pose_table, 
   return seed;
 }
 
+LocateOptions job_locate_options(const Scenario& s) {
+  LocateOptions opt;
+  opt.thickness_mm = s.part_thickness_mm;
+  return opt;
+}
+
 cv::Mat vision_seed_image(const SimulationSetup& setup, const CameraModel& cam) {
   const Scenario& s = setup.scenario;
   cv::Mat image;
@@ -75,11 +81,9 @@ void seed_from_vision(SimulationSetup& setup) {
   const Scenario& s = setup.scenario;
   const CameraModel cam = scenario_camera(s, setup.part);
   const cv::Mat image = vision_seed_image(setup, cam);
-  LocateOptions opt;
-  opt.thickness_mm = s.part_thickness_mm;
   LocateResult found;
   try {
-    found = locate_part(image, setup.part, cam, opt);
+    found = locate_part(image, setup.part, cam, job_locate_options(s));
   } catch (const InputError& e) {
     throw InputError(located(s.path, 0, std::string("prior.source vision: ") + e.what()));
   }

@@ -3,13 +3,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "app/sim/simulation.hpp"
 #include "vision/camera_model.hpp"
-#include <opencv2/core.hpp>
 
 namespace sram {
+struct LocateOptions;
 struct LocateResult;
 }
 
@@ -39,6 +40,11 @@ CameraModel scenario_camera(const Scenario& s, const Part& part);
 /// part.thickness_mm > 0 the realistic renderer's walls (front light, no clutter). The vision seed
 /// and the recorded dataset's cam0 image are this one.
 cv::Mat vision_seed_image(const SimulationSetup& setup, const CameraModel& cam);
+
+/// The locator's options that a job's keys set: part.thickness_mm (the top face's edge is seen
+/// that high). Every locate of a job's part takes them: the vision seed, the cell's, the
+/// operator app's and `sram evaluate`'s.
+LocateOptions job_locate_options(const Scenario& s);
 
 /// Replaces setup.rho_seed and setup.P_seed with the camera's estimate.
 void seed_from_vision(SimulationSetup& setup);

@@ -238,7 +238,7 @@ json RuntimeCell::locate() {
     if (!job_loaded_) throw FieldErrors("job", "load a job first");
     part = part_;
     cam = camera_model_;
-    opt.thickness_mm = scenario_.part_thickness_mm;  // the job's part.thickness_mm: its top face's edge
+    opt = app::job_locate_options(scenario_);
   }
   if (runner()->status().running) throw FieldErrors("camera", "not while the job runs");
   if (image.empty()) throw FieldErrors("camera", "no image yet");
