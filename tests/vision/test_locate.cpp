@@ -236,6 +236,37 @@ TEST(Render, HeightDrawsTheTopFaceWhereLocateReadsIt) {
   EXPECT_THROW(render_part(part, truth, cam, bad), InputError);
 }
 
+// The wall share's options, as the library takes them (the CLI's validators stop them earlier):
+// a share beyond 0.5 or NaN and a negative or NaN sigma are one error naming the option.
+TEST(Locate, WallShareOptionsOutOfRangeAreClearErrors) {
+  const Part part = bracket();
+  const CameraModel cam = overhead();
+  const cv::Mat img = render_part(part, {0, 0, 20}, cam, RenderOptions{});
+  for (double share : {0.6, -0.6, std::nan("")}) {
+    LocateOptions o;
+    o.silhouette_wall_share = share;
+    try {
+      locate_part(img, part, cam, o);
+      ADD_FAILURE() << "no error for share " << share;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("silhouette_wall_share must lie within -0.5..0.5"), std::string::npos) << e.what();
+    }
+  }
+  for (double sigma : {-0.01, std::nan("")}) {
+    LocateOptions o;
+    o.fit.silhouette_wall_share_sigma = sigma;
+    try {
+      locate_part(img, part, cam, o);
+      ADD_FAILURE() << "no error for sigma " << sigma;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("silhouette_wall_share_sigma must be a finite value >= 0"), std::string::npos) << e.what();
+    }
+  }
+  LocateOptions ok;
+  ok.silhouette_wall_share = 0.5;
+  EXPECT_NO_THROW(locate_part(img, part, cam, ok));
+}
+
 void expect_error(const cv::Mat& img, const Part& part, const CameraModel& cam, const std::string& words) {
   try {
     locate_part(img, part, cam);
