@@ -153,6 +153,13 @@ TEST(EgmDriver, EveryMalformedMessageIsCountedAndIgnored) {
   ASSERT_TRUE(wait_until([&] { return p.driver.counters().dropped >= 12; }));
   uint64_t r0 = p.driver.counters().received;
   ASSERT_TRUE(wait_until([&] { return p.driver.counters().received > r0 + 10; }));
+  // The driver counts a message before it answers it, so compare the two only once the robot is
+  // silent and the last answer is out (reading them mid-cycle gives replies = received - 1).
+  p.sim->set_silent(true);
+  EXPECT_TRUE(wait_until([&] {
+    auto c = p.driver.counters();
+    return c.replies == c.received;
+  })) << "one answer per accepted EgmRobot";
   auto c = p.driver.counters();
   EXPECT_EQ(c.dropped, 12u);
   EXPECT_EQ(c.lost, 0u);
