@@ -44,19 +44,19 @@ struct LocateOptions {
   /// 1-sigma of a sub-pixel bias of the edge location common to the whole outline (the edge
   /// profile's asymmetry under blur, lens shading, JPEG), in px: added to P_image as a shift of
   /// every edge point, which the pose absorbs and the residuals therefore cannot show (the block
-  /// sandwich does not see it). 0.02 px: the held-out field check's image errors at 0.15 mm/px
-  /// (a y bias of 0.003-0.005 mm on most scenes against a sandwich sigma of 0.002 mm). 0.015 px
-  /// since the thick parts' own term (FitOptions::parallax_error) carries their share.
-  double edge_bias_px = 0.015;
+  /// sandwich does not see it). 0.010 px, front and back light alike. Round 15: with the fit's
+  /// covariance an M-estimate's (FitResult::P_residuals), the development sets' thin parts
+  /// (t < 2.5 mm, seeds 5000-5199 and 9000-9199), whose wall terms are small, gave a position
+  /// (e/sigma)^2 of 0.6-1.0 with 0.015 px and 1.0-1.7 with 0.005; 0.010 gives 0.8-1.4 and mean
+  /// NEES 3.28 and 3.15 (README). The 0.015 px of earlier rounds had partly covered the IRLS
+  /// covariance's shortfall.
+  double edge_bias_px = 0.010;
   /// The same for a silhouette (back light, a dark part on a bright table), whose facing walls'
-  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.005 px. With it (and that term
-  /// raised from 0.04 to 0.05 in the same step) the thin back-lit parts' NEES (t < 2.5 mm, where
-  /// the wall term is small) went from 4.7 to 4.0 on the held-out set and 3.6 to 2.8 on the
-  /// third unseen one.
-  double silhouette_edge_bias_px = 0.005;
+  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.010 px (0.005 before round 15).
+  double silhouette_edge_bias_px = 0.010;
   /// A silhouette's facing walls (back light, t > 0) move the seen edge outward by a share beta
   /// of their parallax, one beta for a material and light (FitOptions::silhouette_wall_share_sigma).
-  /// 0: not known, P carries it as fit.silhouette_wall_share_sigma (0.05). Known (calibrated
+  /// 0: not known, P carries it as fit.silhouette_wall_share_sigma (0.033). Known (calibrated
   /// from located parts of known pose: beta = sum e.d / sum d.d over their pose errors e and
   /// d = LocateDiagnostics::d_pose_d_wall_share), the pose is corrected by -beta d and
   /// fit.silhouette_wall_share_sigma is set to its calibration's 1-sigma. |beta| <= 0.5.

@@ -341,16 +341,31 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     res.converged = iterate(15);
   }
   linearise(res.pose);
+  // The covariance of an M-estimate: A^-1 B A^-1, A the expected slope of its estimating equation
+  // sum psi(r) J' = 0, B the scores' covariance. For Huber's psi, psi' is 1 inside the threshold
+  // and 0 beyond it: a point in the tail moves the estimate no more when it moves, so A counts
+  // only the points inside, not the IRLS weights k/|r| of those outside. (With those weights the
+  // covariance of Gaussian residuals comes out 1.26 times too small, k = 1.5 sigma.) The same
+  // slope gives the fit's linear response to a shift of the seen points (walls, extrinsics).
+  std::vector<double> dpsi(n, 0.0);
+  {
+    const double k = o.huber_k * sigma;
+    for (size_t i = 0; i < n; ++i) dpsi[i] = in[i] && w[i] > 0 && std::abs(r[i]) <= k ? 1.0 : 0.0;
+  }
   MatU H = MatU::Zero();
   H(4, 4) = 1e-9;
   H(6, 6) = 1e-9;
   H(5, 5) = scale_prior();
+  MatU S_white = MatU::Zero();
   double sw = 0, swr2 = 0;
+  int n_in = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!in[i]) continue;
-    H += w[i] * J[i].transpose() * J[i];
+    H += dpsi[i] * J[i].transpose() * J[i];
+    S_white += w[i] * w[i] * r[i] * r[i] * J[i].transpose() * J[i];
     sw += w[i];
     swr2 += w[i] * r[i] * r[i];
+    ++n_in;
   }
   // Blocks of consecutive points along each loop (points arrive ordered along their loop).
   MatU meat = MatU::Zero();
@@ -366,7 +381,8 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
   }
   const MatU Hi = H.inverse();
   const MatU P_sandwich = Hi * meat * Hi * (blocks > kU ? static_cast<double>(blocks) / (blocks - kU) : 1.0);
-  const MatU P_white = Hi * (swr2 / std::max(sw - kU, 1.0));
+  // White noise: the same with every point its own block.
+  const MatU P_white = Hi * S_white * Hi * (n_in > kU ? static_cast<double>(n_in) / (n_in - kU) : 1.0);
   // How much the residuals' structure (correlation along the edge, local biases) inflates the
   // covariance over the white-noise one: the mean variance ratio of pose parameters.
   const Eigen::Matrix3d Pw3 = P_white.topLeftCorner<3, 3>();
@@ -388,7 +404,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       // foot-bounded points, not one per wall (fitting beta trades it with the position).
       VecU g = VecU::Zero();
       for (size_t i = 0; i < n; ++i)
-        if (in[i] && on_foot[i]) g += w[i] * J[i].transpose() * (-J[i](3) * parallax(i));  // J(3) = -side
+        if (in[i] && on_foot[i]) g += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));  // J(3) = -side
       // A seen point moved outward by beta p changes its residual by beta side p, so the
       // Gauss-Newton step moves the unknowns by -beta Hi g.
       const VecU d = -Hi * g;
@@ -401,7 +417,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of w J' side p
       for (size_t k = 0; k < part.loops.size(); ++k) g_wall[k].assign(part.loops[k].contour().size(), VecU::Zero());
       for (size_t i = 0; i < n; ++i)
-        if (in[i]) g_wall[match[i].loop][match[i].cp.primitive] += w[i] * J[i].transpose() * (-J[i](3) * parallax(i));
+        if (in[i]) g_wall[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));
       MatU S = MatU::Zero();
       for (const auto& loop : g_wall)
         for (const VecU& g : loop) S += g * g.transpose();
@@ -413,7 +429,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     // A change of the extrinsics moves every point by D_i dxi; the Gauss-Newton step it causes.
     Eigen::Matrix<double, kU, 6> b = Eigen::Matrix<double, kU, 6>::Zero();
     for (size_t i = 0; i < n; ++i)
-      if (in[i]) b += w[i] * J[i].transpose() * (nrm[i].transpose() * e.d_extrinsics[i]);
+      if (in[i]) b += dpsi[i] * J[i].transpose() * (nrm[i].transpose() * e.d_extrinsics[i]);
     res.d_pose_d_extrinsics = (-Hi * b).topRows<3>();
   }
   res.offset_mm = offset;

@@ -75,10 +75,11 @@ struct FitOptions {
   /// A bright thick part's lit wall band (its share fitted, common to the walls) departs from
   /// the fitted share on each wall by up to this fraction of the parallax p (top minus foot along
   /// the normal): an error parallax_error * p common to each primitive, independent between
-  /// primitives, is added to P (0: none; t = 0: no parallax). 0.015: on the development sets
-  /// (seeds 5000-5199, 8000-8199) the mean NEES of thick parts (t > 3 mm) was 3.0-4.2 without it
-  /// against 2.1-2.9 for thin ones (README). Silhouettes have their own term, below.
-  double parallax_error = 0.015;
+  /// primitives, is added to P (0: none; t = 0: no parallax). 0.011: the development sets'
+  /// front-lit position errors (seeds 5000-5199, 9000-9199) less the residual term (an
+  /// M-estimate's covariance, round 15) and the common edge bias leave 0.57 of the wall term that
+  /// 0.015 gave, which had covered the IRLS covariance's shortfall (README, round 15).
+  double parallax_error = 0.011;
   /// 1-sigma of a silhouette's wall share beta (back light): a wall that faces the camera shows
   /// as a dark band of width p between the foot (the silhouette's bound) and the top edge; at a
   /// level other than the top's it moves the half-level crossing outward by beta p, beta =
@@ -86,11 +87,12 @@ struct FitOptions {
   /// the part (one material, one light), so the error is common to every wall that faces the
   /// camera: on a part off the camera's axis those walls face the nadir and the pose moves
   /// towards it. Not fitted (with a rectangle's position it is nearly degenerate); P gets
-  /// sigma^2 (Hi g)(Hi g)', g = sum over the foot-bounded points of w J' side p. 0.05: the
-  /// wall's level within 5% of the silhouette's contrast of the top's. Round 13: with it and
-  /// LocateOptions::silhouette_edge_bias_px the back-lit mean NEES is 3.10 on the held-out set
-  /// and 2.95 on the third unseen one, against 2.85 and 1.59 with the per-wall term (README).
-  double silhouette_wall_share_sigma = 0.05;
+  /// sigma^2 (Hi g)(Hi g)', g = sum over the foot-bounded points of psi' J' side p. 0.033: the
+  /// share the development sets' back-lit errors show (sum e.d / sum d.d, seeds 5000-5199),
+  /// taken as the 1-sigma of a share not known; their mean e^2 less the residual term and the
+  /// edge bias gives the same, 0.032 (README, round 15; 0.05 before, when the wall term also
+  /// covered the IRLS covariance's shortfall).
+  double silhouette_wall_share_sigma = 0.033;
   /// The lit wall band's share of the seen edge is (wall - table) / (top - table) of their
   /// levels for a wall between the two, so in [0, 1]; the fit keeps it within these bounds (a
   /// quarter of slack for the tanh saturation model; the development sets' located scenes fit
@@ -133,8 +135,11 @@ EdgeSet every_nth(const EdgeSet& edges, int every);
 struct FitResult {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x_mm, y_mm, theta_rad
   Eigen::Matrix3d P = Eigen::Matrix3d::Zero();     // mm^2, mm rad, rad^2 (image noise and its structure)
-  /// P's two parts: the residuals' (the block sandwich, never below white noise) and the thick
-  /// part's wall models (FitOptions::silhouette_wall_share_sigma or parallax_error); P = sum.
+  /// P's two parts: the residuals' and the thick part's wall models
+  /// (FitOptions::silhouette_wall_share_sigma or parallax_error); P = sum. The residuals' is the
+  /// M-estimate's covariance A^-1 B A^-1: B from blocks of consecutive points (the block
+  /// sandwich), A = sum psi'(r) J'J with Huber's psi' (1 inside huber_k sigmas, 0 beyond), never
+  /// below the same with every point its own block (white noise).
   Eigen::Matrix3d P_residuals = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d P_walls = Eigen::Matrix3d::Zero();
   /// A silhouette's facing walls (t > 0): how the pose (x_mm, y_mm, theta_rad) moves when every

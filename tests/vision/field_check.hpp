@@ -286,8 +286,9 @@ inline void print(const char* name, const FieldStats& st) {
               st.max_xy_image, st.nees_image_sum / std::max(st.located, 1));
   if (st.walls_n && st.walls_dd > 0 && st.walls_ee > 0)
     std::printf("  back-lit thick parts: %d, the walls' share their image errors show %.4f (error = share * d_pose_d_wall_share, least squares; "
-                "correlation %.2f; P takes it as 1-sigma 0.05)\n",
-                st.walls_n, st.walls_ed / st.walls_dd, st.walls_ed / std::sqrt(st.walls_dd * st.walls_ee));
+                "correlation %.2f; P takes it as 1-sigma %.3f)\n",
+                st.walls_n, st.walls_ed / st.walls_dd, st.walls_ed / std::sqrt(st.walls_dd * st.walls_ee),
+                FitOptions{}.silhouette_wall_share_sigma);
   if (st.calibrations)
     std::printf("  table calibrations: %d, mean tvec 1-sigma %.4f %.4f %.4f mm, mean NEES of their error (6 dof) %.2f\n",
                 st.calibrations, st.calib_tvec_sd_sum.x() / st.calibrations, st.calib_tvec_sd_sum.y() / st.calibrations,

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdlib>
+#include <random>
 
 #include "field_check.hpp"
 #include "part_symmetries.hpp"
@@ -70,6 +71,35 @@ TEST(PoseFit, BlurredArcsAreSeenTowardsTheirCentre) {
   FitOptions off;
   off.fit_curvature = false;
   EXPECT_GT(fit_pose(index, blurred_arcs(part, truth, c), truth, off).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
+}
+
+// The fit's covariance is an M-estimate's, A^-1 B A^-1 with A = sum psi'(r) J'J: on white Gaussian
+// edge noise the pose's errors over 400 draws have mean NEES 3 (3 dof; 95% of such means lie
+// within 2.76-3.24; 2.93 here). With the IRLS weights in A (k / |r| for the points beyond
+// Huber's 1.5 sigma, the covariance before round 15) the same draws gave 3.44.
+TEST(PoseFit, CovarianceIsTheMEstimatesOnWhiteNoise) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(12.0, -7.0, 0.3);
+  const EdgeSet clean = blurred_arcs(part, truth, 0.0);
+  ASSERT_GT(clean.top.size(), 500u);
+  std::mt19937 rng(15);
+  std::normal_distribution<double> noise(0.0, 0.01);  // mm, along x and y
+  const int draws = 400;
+  double nees = 0, ratio = 0;
+  for (int k = 0; k < draws; ++k) {
+    EdgeSet e = clean;
+    for (Eigen::Vector2d& q : e.top) q += Eigen::Vector2d(noise(rng), noise(rng));
+    const FitResult f = fit_pose(index, e, truth, FitOptions{});
+    ASSERT_TRUE(f.converged) << k;
+    const Eigen::Vector3d err = f.pose - truth;
+    nees += err.dot(f.P.ldlt().solve(err));
+    ratio += f.P(2, 2) / f.P_residuals(2, 2);
+  }
+  EXPECT_NEAR(ratio / draws, 1.0, 1e-12) << "a flat part: P is the residuals' term alone";
+  std::printf("mean NEES %.3f over %d draws of white edge noise\n", nees / draws, draws);
+  EXPECT_GT(nees / draws, 2.75);
+  EXPECT_LT(nees / draws, 3.25);
 }
 
 // Edge points of a part at `truth` whose walls facing the camera are seen band * B tanh(p / B)

@@ -84,13 +84,16 @@ void run_random(const Part& part, const CameraModel& cam, bool bright, bool clut
     ro.light_gradient = 0.4;
     ro.blur_px = 1.2;
     const cv::Mat img = render_part(part, truth, cam, ro);
-    // The ideal renderer's common sub-pixel edge bias is a quarter of the realistic one's (no
-    // JPEG, vignetting or lens shading; its light gradient and supersampling remain): 0.005 px.
-    // With the blurred arcs' shift fitted, the residuals no longer carry the arcs' systematic
-    // part and the fit's own covariance without it came out too small (mean NEES 9.8 and 11.3
-    // for 3 dof on these poses, errors at most 0.005 mm); 0.005 px gave 2.40 and 2.84, 0.01 px 1.29 and 1.57.
+    // The ideal renderer's common sub-pixel edge bias (no JPEG, vignetting or lens shading; its
+    // light gradient and supersampling remain): 0.004 px, both polarities. With the blurred arcs' shift fitted,
+    // the residuals no longer carry the arcs' systematic part and the fit's own covariance
+    // without it came out too small. Round 15, with the fit's covariance an M-estimate's (1.26
+    // times the IRLS one for Gaussian residuals): mean NEES on these poses (32 and 100) 2.73 and
+    // 3.20 with 0.004 px, 2.15 and 2.55 with 0.005 px (before the change 0.005 px gave 2.40 and
+    // 2.84); with no term for the bright faces it is 5.8 and 6.8. Errors at most 0.005 mm.
     LocateOptions lo;
-    lo.edge_bias_px = 0.005;
+    lo.edge_bias_px = 0.004;
+    lo.silhouette_edge_bias_px = 0.004;
     const LocateResult r = locate_part(img, part, cam, lo);
     EXPECT_FALSE(r.ambiguous) << "pose " << truth.transpose();
     Eigen::Vector3d e = r.pose - truth;
