@@ -52,8 +52,9 @@ struct EdgeOptions {
   int tangent_span = 4;         // chain points either side for the contour normal
 };
 
-/// Sub-pixel edge points of a region: at every step along each contour, the maximum of the
-/// intensity gradient along the contour normal, refined by a parabola through its neighbours.
+/// Sub-pixel edge points of a region: at every step along each contour, the profile along the
+/// contour normal (+-search_px, 0.5 px samples) crosses half-way between the levels read at its
+/// two ends; of such crossings, the one nearest the gradient's maximum, linearly interpolated.
 std::vector<EdgePoint> edge_points(const Segmentation& seg, const Region& region, const EdgeOptions& options);
 
 }  // namespace sram
