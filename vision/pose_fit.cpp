@@ -394,7 +394,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     // outline's normal), and the models hold only to a fraction of p. The residuals cannot show
     // that error where the pose and the offset and band unknowns take it up; what those unknowns
     // absorb is already out of the top-left block, so each error below moves the pose by
-    // -Hi g per unit, g = sum of w J' (d r / d unit) = sum of w J' side (shift per unit).
+    // -Hi g per unit, g = sum of psi' J' (d r / d unit) = sum of psi' J' side (shift per unit).
     const Eigen::Matrix2d R = Eigen::Rotation2Dd(res.pose.z()).toRotationMatrix();
     auto parallax = [&](size_t i) { return std::abs((R * match[i].away).dot(e.top[i] - e.foot[i])); };
     if (e.silhouette) {
@@ -414,7 +414,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       // A bright top face: the lit band's share is fitted, common to the walls; each wall's own
       // departure from it, an error parallax_error * p common to that wall (a primitive of the
       // outline), independent between walls.
-      std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of w J' side p
+      std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of psi' J' side p
       for (size_t k = 0; k < part.loops.size(); ++k) g_wall[k].assign(part.loops[k].contour().size(), VecU::Zero());
       for (size_t i = 0; i < n; ++i)
         if (in[i]) g_wall[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));
