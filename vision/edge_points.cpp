@@ -184,6 +184,8 @@ std::vector<EdgePoint> edge_points(const Segmentation& seg, const Region& region
       e.loop = loop;
       e.index = index++;
       e.strength = gbest;
+      e.level_part = seg.bright_part ? std::max(lo, hi) : std::min(lo, hi);
+      e.level_table = seg.bright_part ? std::min(lo, hi) : std::max(lo, hi);
       out.push_back(e);
     }
   };

@@ -44,6 +44,7 @@ struct EdgePoint {
   int loop = 0;
   int index = 0;
   double strength = 0;  // gradient magnitude at the edge, grey levels per px
+  double level_part = 0, level_table = 0;  // grey levels read at the window's two ends
 };
 
 struct EdgeOptions {

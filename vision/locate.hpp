@@ -54,9 +54,10 @@ struct LocateOptions {
   /// The same for a silhouette (back light, a dark part on a bright table), whose facing walls'
   /// bias FitOptions::silhouette_wall_share_sigma carries: 0.010 px (0.005 before round 15).
   double silhouette_edge_bias_px = 0.010;
-  /// A silhouette's facing walls (back light, t > 0) move the seen edge outward by a share beta
-  /// of their parallax, one beta for a material and light (FitOptions::silhouette_wall_share_sigma).
-  /// 0: not known, P carries it as fit.silhouette_wall_share_sigma (0.033). Known (calibrated
+  /// A silhouette's facing walls (back light, t > 0) move the seen edge outward by beta
+  /// band_pull(p) of their parallax p, one beta for a material and light
+  /// (FitOptions::silhouette_wall_share_sigma). 0: not known, P carries it as
+  /// fit.silhouette_wall_share_sigma (0.040). Known (calibrated
   /// from located parts of known pose: beta = sum e.d / sum d.d over their pose errors e and
   /// d = LocateDiagnostics::d_pose_d_wall_share), the pose is corrected by -beta d and
   /// fit.silhouette_wall_share_sigma is set to its calibration's 1-sigma. |beta| <= 0.5.

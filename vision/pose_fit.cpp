@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 
+#include "vision/band_pull.hpp"
+
 namespace sram {
 namespace {
 
@@ -167,10 +169,14 @@ EdgeSet every_nth(const EdgeSet& e, int every) {
   sub.silhouette = e.silhouette;
   sub.scale_sigma = e.scale_sigma;
   sub.band_saturation_mm = e.band_saturation_mm;
+  sub.blur_mm = e.blur_mm;
+  sub.level_read_mm = e.level_read_mm;
   const size_t n = e.top.size();
   for (size_t i = 0; i < n; i += static_cast<size_t>(std::max(every, 1))) {
     sub.top.push_back(e.top[i]);
     sub.loop_of.push_back(e.loop_of[i]);
+    if (e.band_scale.size() == n && e.band_offset.size() == n)
+      sub.band_scale.push_back(e.band_scale[i]), sub.band_offset.push_back(e.band_offset[i]);
     if (e.foot.size() == n) sub.foot.push_back(e.foot[i]);
   }
   return sub;
@@ -245,8 +251,15 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       const double side = cp.normal.dot(match[i].away);
       const double p0 = banded && facing(match[i]) ? std::max(0.0, (R * match[i].away).dot(e.top[i] - e.foot[i])) : 0.0;
       // The band's pull saturates once the band is wider than the blur (the seen edge then sits
-      // on the top face's own step): B tanh(p / B), linear for p << B.
-      const double p = e.band_saturation_mm > 0 ? e.band_saturation_mm * std::tanh(p0 / e.band_saturation_mm) : p0;
+      // on the top face's own step): B tanh(p / B), linear for p << B; it is gone once the band
+      // reaches past where the detector reads the table's level (lit_band_pull).
+      // (Only where there is a band: this runs for every point of every iteration of every start.)
+      const double pull =
+          p0 > 0 ? lit_band_pull(p0, e.band_saturation_mm, o.lit_band_window ? e.blur_mm : 0.0, e.level_read_mm) : 0.0;
+      // The share here is band band_scale + band_offset (EdgeSet::band_scale): p the pull per
+      // unit of the fitted share, p_fixed the part that does not depend on it.
+      const bool levels = p0 > 0 && e.band_scale.size() == n && e.band_offset.size() == n;
+      const double p = levels ? pull * e.band_scale[i] : pull, p_fixed = levels ? pull * e.band_offset[i] : 0.0;
       // A blurred curved edge is seen displaced towards its centre of curvature by about
       // s^2 / (2 R) (s the blur's sigma; the half-level contour of a blurred disc shrinks, of a
       // blurred hole grows): `curv` = s^2 / 2 is fitted, k the signed curvature along `away`
@@ -254,7 +267,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       const double k = o.fit_curvature ? kurv(match[i]) : 0.0;
       // r = n . (q - R c - t) - (offset + band p + curv k) (n . away): point-to-tangent distance,
       // the seen point fixed.
-      r[i] = nt.dot(*q - c - t) - (offset + band * p + curv * k) * side;
+      r[i] = nt.dot(*q - c - t) - (offset + band * p + p_fixed + curv * k) * side;
       nrm[i] = nt;
       J[i] << -nt.x(), -nt.y(), -nt.dot(Eigen::Vector2d(-c.y(), c.x())), -side, -side * p,
           -nt.dot(R * (cp.point - c0)), -side * k;
@@ -399,29 +412,42 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
     auto parallax = [&](size_t i) { return std::abs((R * match[i].away).dot(e.top[i] - e.foot[i])); };
     if (e.silhouette) {
       // A silhouette's facing wall is a band of width p between the foot and the top edge, dark
-      // but not at the top's level: it moves the half-level crossing by a share beta of p, the
-      // same beta on every wall of the part (one material, one light). One error common to all
-      // foot-bounded points, not one per wall (fitting beta trades it with the position).
+      // but not at the top's level: it moves the half-level crossing by beta band_pull(p) (beta
+      // p while p is below the blur, nothing once it reaches past where the detector reads the
+      // part's level), the same beta on every wall of the part (one material, one light). One
+      // error common to all foot-bounded points, not one per wall (fitting beta trades it with
+      // the position).
       VecU g = VecU::Zero();
       for (size_t i = 0; i < n; ++i)
-        if (in[i] && on_foot[i]) g += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));  // J(3) = -side
-      // A seen point moved outward by beta p changes its residual by beta side p, so the
+        if (in[i] && on_foot[i])  // J(3) = -side
+          g += dpsi[i] * J[i].transpose() * (-J[i](3) * band_pull(parallax(i), e.blur_mm, e.level_read_mm));
+      // A seen point moved outward by beta band_pull(p) changes its residual by that times side, so the
       // Gauss-Newton step moves the unknowns by -beta Hi g.
       const VecU d = -Hi * g;
       res.d_pose_d_wall_share = d.head<3>();
       res.P_walls = std::pow(o.silhouette_wall_share_sigma, 2) * (d * d.transpose()).topLeftCorner<3, 3>();
-    } else if (!e.silhouette && o.parallax_error > 0) {
+    } else if (!e.silhouette && (o.parallax_error > 0 || o.wall_band_share_sigma > 0)) {
       // A bright top face: the lit band's share is fitted, common to the walls; each wall's own
-      // departure from it, an error parallax_error * p common to that wall (a primitive of the
-      // outline), independent between walls.
-      std::vector<std::vector<VecU>> g_wall(part.loops.size());  // per loop, per primitive: sum of psi' J' side p
-      for (size_t k = 0; k < part.loops.size(); ++k) g_wall[k].assign(part.loops[k].contour().size(), VecU::Zero());
-      for (size_t i = 0; i < n; ++i)
-        if (in[i]) g_wall[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));
-      MatU S = MatU::Zero();
-      for (const auto& loop : g_wall)
-        for (const VecU& g : loop) S += g * g.transpose();
-      res.P_walls = o.parallax_error * o.parallax_error * (Hi * S * Hi).topLeftCorner<3, 3>();
+      // departure from it (a primitive of the outline, independent between walls): a share error
+      // of 1-sigma wall_band_share_sigma, which moves the wall's points as the band's own column
+      // does (-J(4) per unit: its pull, zero on the walls the top hides), and an error
+      // parallax_error * p.
+      const double kp = o.parallax_error * o.parallax_error, kb = o.wall_band_share_sigma * o.wall_band_share_sigma;
+      std::vector<std::vector<VecU>> g_p(part.loops.size()), g_b(part.loops.size());  // per loop, per primitive
+      for (size_t k = 0; k < part.loops.size(); ++k)
+        g_p[k].assign(part.loops[k].contour().size(), VecU::Zero()), g_b[k] = g_p[k];
+      for (size_t i = 0; i < n; ++i) {
+        if (!in[i]) continue;
+        g_p[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));
+        g_b[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](4));
+      }
+      // P = sum over walls of (Hi g)(Hi g)' per unit variance: a sum of squares, never below 0.
+      res.P_walls.setZero();
+      for (size_t k = 0; k < g_p.size(); ++k)
+        for (size_t j = 0; j < g_p[k].size(); ++j) {
+          const Eigen::Vector3d dp = (Hi * g_p[k][j]).head<3>(), db = (Hi * g_b[k][j]).head<3>();
+          res.P_walls += kp * dp * dp.transpose() + kb * db * db.transpose();
+        }
     }
   }
   res.P = res.P_residuals + res.P_walls;

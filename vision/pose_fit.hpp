@@ -72,27 +72,38 @@ struct FitOptions {
   /// residual out of the sandwich, which had covered the edges' common bias on the ideal
   /// renderer (LocateOptions::edge_bias_px now does).
   bool fit_curvature = true;
+  /// A lit band wider than the detector's window is read as the level beyond the edge and pulls
+  /// nothing (lit_band_pull's window; false: B tanh(p / B) alone, which saturates instead).
+  bool lit_band_window = true;
   /// A bright thick part's lit wall band (its share fitted, common to the walls) departs from
   /// the fitted share on each wall by up to this fraction of the parallax p (top minus foot along
   /// the normal): an error parallax_error * p common to each primitive, independent between
-  /// primitives, is added to P (0: none; t = 0: no parallax). 0.011: the development sets'
-  /// front-lit position errors (seeds 5000-5199, 9000-9199) less the residual term (an
-  /// M-estimate's covariance, round 15) and the common edge bias leave 0.57 of the wall term that
-  /// 0.015 gave, which had covered the IRLS covariance's shortfall (README, round 15).
-  double parallax_error = 0.011;
+  /// primitives, is added to P (0: none; t = 0: no parallax). 0 since the twelfth round (README):
+  /// with the band's pull ending past the detector's window and following the local levels, the
+  /// development sets' front-lit position errors less the residual term and the common edge bias
+  /// leave nothing for it (0.011 in round 15, 0.015 before).
+  double parallax_error = 0.0;
+  /// 1-sigma of each lit wall's own band share about the fitted one (front light): the band's
+  /// grey level varies over the part, so one wall's share departs from the others'. The
+  /// renderer's wall level varies by 10 l2, l2 a smooth field of 1-sigma about 0.5 over cells of
+  /// about 6 mm: 5 of the 120 levels of contrast at a point (0.04), less averaged over a long
+  /// wall. Checked, not derived, on the development sets (README, twelfth round). Independent
+  /// between primitives, each moving its points as the band's own unknown does (its pull;
+  /// nothing where the top hides the wall).
+  double wall_band_share_sigma = 0.04;
   /// 1-sigma of a silhouette's wall share beta (back light): a wall that faces the camera shows
   /// as a dark band of width p between the foot (the silhouette's bound) and the top edge; at a
-  /// level other than the top's it moves the half-level crossing outward by beta p, beta =
-  /// (top - wall) / (wall - table) of the levels for p below the blur. beta is one number for
-  /// the part (one material, one light), so the error is common to every wall that faces the
-  /// camera: on a part off the camera's axis those walls face the nadir and the pose moves
-  /// towards it. Not fitted (with a rectangle's position it is nearly degenerate); P gets
-  /// sigma^2 (Hi g)(Hi g)', g = sum over the foot-bounded points of psi' J' side p. 0.033: the
-  /// share the development sets' back-lit errors show (sum e.d / sum d.d, seeds 5000-5199),
-  /// taken as the 1-sigma of a share not known; their mean e^2 less the residual term and the
-  /// edge bias gives the same, 0.032 (README, round 15; 0.05 before, when the wall term also
-  /// covered the IRLS covariance's shortfall).
-  double silhouette_wall_share_sigma = 0.033;
+  /// level other than the top's it moves the half-level crossing outward by beta band_pull(p)
+  /// (beta p for p below the blur; vision/band_pull.hpp), beta = (top - wall) / (table - top) of
+  /// the levels. beta is one number for the part (one material, one light), so the error is
+  /// common to every wall that faces the camera: on a part off the camera's axis those walls
+  /// face the nadir and the pose moves towards it. Not fitted (with a rectangle's position it is
+  /// nearly degenerate); P gets sigma^2 (Hi g)(Hi g)', g = sum over the foot-bounded points of
+  /// psi' J' side band_pull(p). 0.040: the share the development sets' back-lit errors show (sum
+  /// e.d / sum d.d over seeds 5000-5199 and 9000-9199: 0.044 and 0.037), taken as the 1-sigma of
+  /// a share not known; the renderer's levels give 0.038 (README, twelfth round; 0.033 before, with
+  /// the pull linear in p, when the unseen cameras' errors showed 0.012-0.024).
+  double silhouette_wall_share_sigma = 0.040;
   /// The lit wall band's share of the seen edge is (wall - table) / (top - table) of their
   /// levels for a wall between the two, so in [0, 1]; the fit keeps it within these bounds (a
   /// quarter of slack for the tanh saturation model; the development sets' located scenes fit
@@ -127,6 +138,19 @@ struct EdgeSet {
   /// mm; 0: linear in the band's width p). For a half-level crossing of a blurred step next to
   /// a darker band it is about 1.8 blur sigmas (locate: from the edges' gradient and contrast).
   double band_saturation_mm = 0;
+  /// The edges' blur sigma and how far from the edge the detector reads the levels either side
+  /// (mm; blur_mm 0: not known). A silhouette's facing walls pull the seen edge by beta
+  /// band_pull(p, blur_mm, level_read_mm), a lit band by band lit_band_pull(p,
+  /// band_saturation_mm, blur_mm, level_read_mm) (vision/band_pull.hpp).
+  double blur_mm = 0;
+  double level_read_mm = 0;
+  /// A lit band's share where the levels differ from the part's typical ones (a specular hot
+  /// spot on the top, the part's shadow on the table beside one side): the band's own level W
+  /// is one number, so at a point whose top and table read A_i and C_i the share is (W - C_i) /
+  /// (A_i - C_i) = band band_scale[i] + band_offset[i], with band the share at the median
+  /// levels A, C: band_scale = (A - C) / (A_i - C_i), band_offset = (C - C_i) / (A_i - C_i).
+  /// Empty: 1 and 0 (the levels not known).
+  std::vector<double> band_scale, band_offset;
 };
 
 /// Every `every`-th edge point (top, foot, loop_of; not d_extrinsics): the coarse fit's points.

@@ -54,7 +54,7 @@ void add_locate_command(CLI::App& app) {
                   "seen edge outward, when calibrated for the material and light (default 0: unknown)")
       ->check(at_least(-0.5, 0.5));
   cmd->add_option("--wall-share-sigma", args->wall_share_sigma,
-                  "1-sigma of --wall-share (default 0.033, for an unknown share)")
+                  "1-sigma of --wall-share (default 0.040, for an unknown share)")
       ->check(at_least(0, 1));
   cmd->add_option("--out", args->out, "Write the JSON here instead of printing it");
   cmd->callback([args] {

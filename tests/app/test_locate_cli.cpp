@@ -93,7 +93,7 @@ TEST_F(LocateCli, MaxSigmaOptionsSetTheUncertaintyRefusal) {
 }
 
 // --wall-share BETA [--wall-share-sigma S]: a calibrated share moves a silhouette's pose by
-// -BETA d (d = diagnostics.d_pose_d_wall_share) and scales the walls' term by (S / 0.033)^2; a
+// -BETA d (d = diagnostics.d_pose_d_wall_share) and scales the walls' term by (S / 0.040)^2; a
 // bright face has no such term and keeps its pose; a share beyond 0.5 or NaN is refused naming
 // the option.
 TEST_F(LocateCli, WallShareCorrectsASilhouettesPose) {
@@ -114,7 +114,7 @@ TEST_F(LocateCli, WallShareCorrectsASilhouettesPose) {
     const double wa = a["diagnostics"]["P_image_terms"]["walls"][0][0], wb = b["diagnostics"]["P_image_terms"]["walls"][0][0];
     if (std::string(polarity) == "silhouette") {
       EXPECT_GT(std::hypot(d[0], d[1]), 1e-3) << "a 3 mm part off the camera's axis has facing walls";
-      EXPECT_NEAR(wb, wa * std::pow(0.01 / 0.033, 2), 1e-6 * wa);
+      EXPECT_NEAR(wb, wa * std::pow(0.01 / 0.040, 2), 1e-6 * wa);
     } else {
       EXPECT_EQ(d[0], 0.0);
       EXPECT_EQ(wb, wa);
@@ -130,7 +130,7 @@ TEST_F(LocateCli, WallShareCorrectsASilhouettesPose) {
 // diagnostics.P_image_terms: P_image is the sum of the residuals', the walls' and the edge bias's
 // terms; the edge bias is (edge_bias_px mm_per_px)^2 in x and y alone (0.010 px for a bright
 // face and for a silhouette); a flat part has no wall term, the same image read as a 3 mm part
-// has one, and for a silhouette it is sigma^2 d d' with d = d_pose_d_wall_share, sigma 0.033.
+// has one, and for a silhouette it is sigma^2 d d' with d = d_pose_d_wall_share, sigma 0.040.
 TEST_F(LocateCli, ImageCovarianceIsTheSumOfItsTerms) {
   for (const char* extra : {"", "--thickness 3"}) {
     const CliRun r = locate(extra);
@@ -161,7 +161,7 @@ TEST_F(LocateCli, ImageCovarianceIsTheSumOfItsTerms) {
       if (!d["bright_part"].get<bool>()) {
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b)
-            EXPECT_NEAR(t["walls"][a][b].get<double>(), 0.033 * 0.033 * dw[a] * dw[b], 1e-9 * scale) << a << b;
+            EXPECT_NEAR(t["walls"][a][b].get<double>(), 0.040 * 0.040 * dw[a] * dw[b], 1e-9 * scale) << a << b;
       }
     }
   }

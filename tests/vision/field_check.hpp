@@ -118,7 +118,7 @@ inline void run_one(const Part& part, const CameraModel& cam, std::mt19937& rng,
   LocateOptions lo_opt;
   lo_opt.thickness_mm = so.thickness_mm;
   // A calibrated walls' share (LocateOptions::silhouette_wall_share) and its 1-sigma, e.g. the
-  // development set's: SRAM_FIELD_WALL_SHARE=0.033 SRAM_FIELD_WALL_SHARE_SIGMA=0.015.
+  // development set's: SRAM_FIELD_WALL_SHARE=0.040 SRAM_FIELD_WALL_SHARE_SIGMA=0.004.
   if (std::getenv("SRAM_FIELD_WALL_SHARE")) lo_opt.silhouette_wall_share = std::atof(std::getenv("SRAM_FIELD_WALL_SHARE"));
   if (std::getenv("SRAM_FIELD_WALL_SHARE_SIGMA"))
     lo_opt.fit.silhouette_wall_share_sigma = std::atof(std::getenv("SRAM_FIELD_WALL_SHARE_SIGMA"));

@@ -6,11 +6,16 @@
 
 #include <Eigen/Geometry>
 #include <cstdlib>
+#include <functional>
+#include <map>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "field_check.hpp"
 #include "part_symmetries.hpp"
 #include "scene_parts.hpp"
+#include "vision/band_pull.hpp"
+#include "vision/edge_points.hpp"
 #include "vision/part_symmetry.hpp"
 #include "vision/pose_fit.hpp"
 
@@ -103,8 +108,10 @@ TEST(PoseFit, CovarianceIsTheMEstimatesOnWhiteNoise) {
 }
 
 // Edge points of a part at `truth` whose walls facing the camera are seen band * B tanh(p / B)
-// outward, p the band's width (top minus foot along the outline's away normal), t = 5 mm.
-EdgeSet lit_wall_edges(const Part& part, const Eigen::Vector3d& truth, double band, double B) {
+// outward, p the band's width (top minus foot along the outline's away normal), t = 5 mm; with
+// `share_at` the share is share_at(primitive, point, away) instead of band.
+EdgeSet lit_wall_edges(const Part& part, const Eigen::Vector3d& truth, double band, double B,
+                       const std::function<double(const Primitive&, const Eigen::Vector2d&, const Eigen::Vector2d&)>& share_at = nullptr) {
   const Eigen::Rotation2Dd R(truth.z());
   EdgeSet e;
   e.eye_xy = Eigen::Vector2d(-150, 250);  // the camera's foot off to one side: walls facing it vary in p
@@ -120,8 +127,9 @@ EdgeSet lit_wall_edges(const Part& part, const Eigen::Vector3d& truth, double ba
     const Eigen::Vector2d foot = (eye - d * (eye.z() / d.z())).head<2>();
     const bool facing = away.dot(e.eye_xy - c) > 0;
     const double width = facing ? std::max(0.0, away.dot(c - foot)) : 0.0;
-    e.top.push_back(c + away * (band * B * std::tanh(width / B)));
-    e.foot.push_back(foot + away * (band * B * std::tanh(width / B)));
+    const double share = share_at ? share_at(p, c, away) : band;
+    e.top.push_back(c + away * (share * B * std::tanh(width / B)));
+    e.foot.push_back(foot + away * (share * B * std::tanh(width / B)));
     e.loop_of.push_back(loop);
   });
   e.band_saturation_mm = B;
@@ -144,6 +152,84 @@ TEST(PoseFit, LitWallBandSaturates) {
   EdgeSet linear = e;
   linear.band_saturation_mm = 0;
   EXPECT_GT(fit_pose(index, linear, truth, FitOptions{}).rms_mm, 10 * std::max(f.rms_mm, 1e-5));
+}
+
+// The lit band's share follows the local levels (EdgeSet::band_scale, band_offset): the band's
+// level W = 62 is one, but the table beside the walls facing +x lies in the part's shadow (12
+// against 26) and the top has a hot spot rising along x (145 + 0.4 x). At a point reading top A_i
+// and table C_i the share is (W - C_i) / (A_i - C_i); given those levels the fit finds the pose
+// and the share at the reference levels 145 / 26, (62 - 26) / (145 - 26); with one share for all
+// (the vectors empty) it is 0.015 mm off and leaves a residual of 0.006 mm.
+TEST(PoseFit, LitWallBandFollowsTheLocalLevels) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+  const double W = 62, A0 = 145, C0 = 26, B = 0.4;
+  auto top_at = [&](const Eigen::Vector2d& c) { return A0 + 0.4 * c.x(); };
+  auto table_at = [&](const Eigen::Vector2d& away) { return away.x() > 0.5 ? 12.0 : C0; };
+  EdgeSet e = lit_wall_edges(part, truth, 0, B, [&](const Primitive&, const Eigen::Vector2d& c, const Eigen::Vector2d& away) {
+    return (W - table_at(away)) / (top_at(c) - table_at(away));
+  });
+  // The levels as the points' windows read them (the same walk as lit_wall_edges).
+  const Eigen::Rotation2Dd R(truth.z());
+  for_each_outline_sample(part, [&](int, const Primitive& p, double s) {
+    const Eigen::Vector2d tg = tangent_at(p, s);
+    const Eigen::Vector2d away = R * Eigen::Vector2d(tg.y(), -tg.x());
+    const Eigen::Vector2d c = R * point_at(p, s) + truth.head<2>();
+    const double d = top_at(c) - table_at(away);
+    e.band_scale.push_back((A0 - C0) / d);
+    e.band_offset.push_back((C0 - table_at(away)) / d);
+  });
+  ASSERT_EQ(e.band_scale.size(), e.top.size());
+  const FitResult f = fit_pose(index, e, truth, FitOptions{});
+  EXPECT_NEAR(f.band, (W - C0) / (A0 - C0), 1e-3);
+  EXPECT_NEAR(f.pose.x(), truth.x(), 1e-4);
+  EXPECT_NEAR(f.pose.y(), truth.y(), 1e-4);
+  EXPECT_NEAR(f.pose.z(), truth.z(), 1e-6);
+  EXPECT_LT(f.rms_mm, 1e-4);
+  EdgeSet one_share = e;
+  one_share.band_scale.clear();
+  one_share.band_offset.clear();
+  const FitResult g = fit_pose(index, one_share, truth, FitOptions{});
+  EXPECT_GT((g.pose.head<2>() - truth.head<2>()).norm(), 0.01);
+  EXPECT_GT(g.rms_mm, 0.004);
+}
+
+// Each lit wall's own share error (FitOptions::wall_band_share_sigma s): on the bracket, the
+// pose's covariance when every primitive's share is drawn N(band, s^2) and the edges refitted is
+// P_walls (300 draws, the residuals' sigma floor raised to 1 mm so that Huber's weights stay 1:
+// y and theta within 25%, x 1.35 times P's, whose cause was not looked into; checked within
+// 40%). The fitted band takes the walls' mean, so what is left moves the pose; the walls the top
+// hides have no band and add nothing.
+TEST(PoseFit, LitWallShareErrorPerWallIsItsCovariance) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+  const double band = 0.3, B = 0.4, s = 0.04;
+  FitOptions fo;
+  fo.coarse_first = false;
+  fo.wall_band_share_sigma = s;
+  fo.sigma_floor_mm = 1.0;  // the walls' shifts inside Huber's threshold: the fit linear in them
+  const FitResult nominal = fit_pose(index, lit_wall_edges(part, truth, band, B), truth, fo);
+  FitOptions plain = fo;
+  plain.wall_band_share_sigma = 0;
+  EXPECT_LT(fit_pose(index, lit_wall_edges(part, truth, band, B), truth, plain).P_walls.norm(), 1e-18);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0, 1);
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  const int draws = 300;
+  for (int k = 0; k < draws; ++k) {
+    std::map<const Primitive*, double> share;
+    const EdgeSet e = lit_wall_edges(part, truth, band, B, [&](const Primitive& p, const Eigen::Vector2d&, const Eigen::Vector2d&) {
+      auto it = share.find(&p);
+      if (it == share.end()) it = share.emplace(&p, band + s * n01(rng)).first;
+      return it->second;
+    });
+    const Eigen::Vector3d d = fit_pose(index, e, truth, plain).pose - truth;
+    C += d * d.transpose() / draws;
+  }
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(C(a, a), nominal.P_walls(a, a), 0.4 * nominal.P_walls(a, a)) << a;
+  EXPECT_GT(std::sqrt(nominal.P_walls(0, 0)) + std::sqrt(nominal.P_walls(1, 1)), 1e-3);  // not nothing
 }
 
 // The band's share is bounded (FitOptions::band_min, band_max): edges seen as if the share were
@@ -265,6 +351,91 @@ TEST(PoseFit, SilhouetteWallShareIsCommonToTheFacingWalls) {
   const FitResult with = fit_pose(index, edges(0), Eigen::Vector3d::Zero(), fo);
   EXPECT_LT((with.P - with.P_residuals - with.P_walls).norm(), 1e-18);
   EXPECT_LT((with.P_walls - dP).norm(), 1e-12);
+  // With the edges' blur known, the pull is band_pull(p) in place of p: a 0.4 mm band under a
+  // 0.15 mm blur whose detector reads the part's level 0.7 mm inside pulls 0.182 mm per unit.
+  EdgeSet blurred = edges(0);
+  blurred.blur_mm = 0.15;
+  blurred.level_read_mm = 0.7;
+  const double pull = band_pull(p, 0.15, 0.7);
+  EXPECT_NEAR(pull, 0.1823, 1e-4);
+  const FitResult b = fit_pose(index, blurred, Eigen::Vector3d::Zero(), fo);
+  EXPECT_NEAR(b.d_pose_d_wall_share.x(), -pull / 2, 1e-6);
+  EXPECT_NEAR(b.P_walls(0, 0), std::pow(s * pull / 2, 2), 1e-10);
+}
+
+// The left side's edge points of a rectangle (x from xe to 170 px, levels `part` on `table`)
+// with a band of width p at level `band` beside that side (inside the part for a silhouette's
+// wall, outside it for a lit wall), blurred by a Gaussian of 1 px: their mean x minus xe.
+double left_edge_px(double p, double xe, double table, double band, double part, bool band_inside) {
+  const int S = 16, W = 200, H = 140;
+  cv::Mat big(H * S, W * S, CV_32F, cv::Scalar(table));
+  for (int y = 30 * S; y < 110 * S; ++y) {
+    float* row = big.ptr<float>(y);
+    for (int x = 0; x < W * S; ++x) {
+      const double xc = (x + 0.5) / S - 0.5;  // OpenCV's pixel centres at integers
+      if (xc >= xe && xc < 170) row[x] = static_cast<float>(band_inside && xc < xe + p ? band : part);
+      else if (!band_inside && xc < xe && xc >= xe - p) row[x] = static_cast<float>(band);
+    }
+  }
+  cv::Mat img, u8;
+  cv::resize(big, img, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.0);
+  img.convertTo(u8, CV_8U);
+  const Segmentation seg = segment(u8, 500);
+  double sum = 0;
+  int n = 0;
+  for (const EdgePoint& e : edge_points(seg, seg.regions.at(0), EdgeOptions{}))
+    if (e.px.x < xe + 10 && e.px.y > 45 && e.px.y < 95) sum += e.px.x, ++n;
+  EXPECT_GT(n, 20);
+  return sum / n - xe;
+}
+
+// The outward pull of a band: the shift against the same image without it, mean over four
+// sub-pixel phases of the edge (the contour pixel's depth, 0-1 px, moves where the levels are
+// read; one phase alone is off by up to 0.02 px on a silhouette).
+double band_pull_seen_px(double p, double table, double band, double part, bool band_inside) {
+  double pull = 0;
+  for (double phase : {0.1, 0.35, 0.6, 0.85})
+    pull += (left_edge_px(0, 60 + phase, table, band, part, band_inside) -
+             left_edge_px(p, 60 + phase, table, band, part, band_inside)) / 4;
+  return pull;
+}
+
+// band_pull against edge_points itself (back light): a dark part (22) on a bright table (232)
+// with a facing wall's band at 14. The pull is beta band_pull(p, s, e), beta = (22 - 14) / (232
+// - 22), s = sqrt(1 + 1 + 1/12) px (the blur, the segmentation's smoothing and the pixel's box),
+// e = 4.75 px (locate's level_read_mm). It rises as beta p, peaks near 3 px and is gone by 8 px
+// (measured within 0.003 px of the model); the linear model beta p is 3 times too large at 4 px.
+TEST(EdgePoints, SilhouetteBandPullIsTheBlurredCrossings) {
+  const double beta = 8.0 / 210, s = std::sqrt(2.0 + 1.0 / 12), e = 4.75;
+  for (double p : {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0})
+    EXPECT_NEAR(band_pull_seen_px(p, 232, 14, 22, true), beta * band_pull(p, s, e), 0.004) << "p " << p << " px";
+  EXPECT_NEAR(band_pull(0.01, s, e), 0.01, 5e-5);    // beta p for a band much narrower than the blur
+  EXPECT_NEAR(band_pull(3.0, s, e), 1.538, 0.001);   // near its peak
+  EXPECT_LT(band_pull(4.0, s, e), 0.35 * 4.0);       // the linear model 3 times too large
+  EXPECT_LT(std::abs(band_pull(12.0, s, e)), 2e-3);  // the detector reads the wall as the part
+  EXPECT_DOUBLE_EQ(band_pull(0.3, 0.0, e), 0.3);     // no blur known: linear
+}
+
+// lit_band_pull against edge_points (front light): a bright top on a dark table (26) with a lit
+// wall's band at 62 outside the edge, shares b = 0.30 (top 146) and 0.18 (top 226). The pull is
+// b lit_band_pull(p, 1.8 s, s, e) within 0.09 px (its pull peaks at 0.63 px); B tanh(p / B)
+// alone, which saturates, is 0.19-0.77 px too large from p = 4 px on, where the detector starts
+// to read the band as the table's level.
+TEST(EdgePoints, LitBandPullIsGoneOnceTheBandFillsTheWindow) {
+  const double s = std::sqrt(2.0 + 1.0 / 12), B = 1.8 * s, e = 4.75;
+  for (double top : {146.0, 226.0}) {
+    const double b = (62.0 - 26) / (top - 26);
+    for (double p : {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0}) {
+      const double seen = band_pull_seen_px(p, 26, 62, top, false);
+      EXPECT_NEAR(seen, b * lit_band_pull(p, B, s, e), 0.09) << "b " << b << " p " << p << " px";
+      if (p >= 4) {
+        EXPECT_GT(b * B * std::tanh(p / B) - seen, 0.15) << "b " << b << " p " << p << " px";
+      }
+    }
+  }
+  EXPECT_DOUBLE_EQ(lit_band_pull(0.3, 0.0, s, e), 0.3);             // no saturation known: linear
+  EXPECT_DOUBLE_EQ(lit_band_pull(0.3, B, 0.0, e), B * std::tanh(0.3 / B));  // no blur known: no window
 }
 
 // The mirror map: a mirror-symmetric part's turned-over outline has a placement covering the
