@@ -10,12 +10,12 @@
 
 namespace sram {
 
+/// The standard normal's distribution function.
+inline double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+
 /// The share of the far end's reading that a band of width p covers under a blur of sigma s:
-/// Phi(e/s) - Phi((e - p)/s) (Phi the standard normal's distribution); 0 for p << e, 1 for p >> e.
-inline double band_window(double p, double s, double e) {
-  auto Phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
-  return Phi(e / s) - Phi((e - p) / s);
-}
+/// Phi(e/s) - Phi((e - p)/s) (Phi = normal_cdf); 0 for p << e, 1 for p >> e.
+inline double band_window(double p, double s, double e) { return normal_cdf(e / s) - normal_cdf((e - p) / s); }
 
 /// Outward shift, per unit of the band's level share beta, of a silhouette's half-level crossing
 /// on a wall that faces the camera (back light). Outward from the foot (the silhouette's bound)
@@ -28,7 +28,7 @@ inline double band_window(double p, double s, double e) {
 inline double band_pull(double p, double s, double e) {
   if (!(s > 0)) return p;
   const double phi0 = 1.0 / std::sqrt(2.0 * M_PI);
-  return s / phi0 * (0.5 - 0.5 * std::erfc(p / (s * std::sqrt(2.0))) - 0.5 * band_window(p, s, e));
+  return s / phi0 * (0.5 - normal_cdf(-p / s) - 0.5 * band_window(p, s, e));
 }
 
 /// The same for a bright face's lit wall band (front light), per unit of the band's share b =

@@ -271,12 +271,16 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
   edges.eye_xy = eye.head<2>();
   edges.silhouette = !seg.bright_part;  // dark on bright: back light, every surface of the part dark
   if (!ep.empty()) {
+    auto median_of = [&ep](double EdgePoint::*field) {
+      std::vector<double> v;
+      for (const auto& e : ep) v.push_back(e.*field);
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
     // The blur's sigma from the edges: a blurred step's steepest gradient is contrast /
     // (sqrt(2 pi) sigma) (the median over the edge points, against the part-table contrast).
-    std::vector<double> g;
-    for (const auto& e : ep) g.push_back(e.strength);
-    std::nth_element(g.begin(), g.begin() + g.size() / 2, g.end());
-    const double blur_px = g[g.size() / 2] > 0 ? seg.contrast / (std::sqrt(2 * M_PI) * g[g.size() / 2]) : 0.0;
+    const double g = median_of(&EdgePoint::strength);
+    const double blur_px = g > 0 ? seg.contrast / (std::sqrt(2 * M_PI) * g) : 0.0;
     edges.band_saturation_mm = std::max(0.0, o.band_saturation_sigmas) * blur_px * gsd;
     edges.blur_mm = blur_px * gsd;
     // edge_points reads the levels search_px (the mean of its last two samples: 4.25 of 4) from
@@ -284,11 +288,7 @@ LocateResult locate_part(const cv::Mat& image, const Part& part, const CameraMod
     // tests: 4.75 px fits its crossings on both lights).
     edges.level_read_mm = (o.edges.search_px + 0.75) * gsd;
     // The levels each point's window read, against their medians (EdgeSet::band_scale).
-    std::vector<double> a, c;
-    for (const auto& e : ep) a.push_back(e.level_part), c.push_back(e.level_table);
-    std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
-    std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
-    const double A = a[a.size() / 2], C = c[c.size() / 2];
+    const double A = median_of(&EdgePoint::level_part), C = median_of(&EdgePoint::level_table);
     for (const auto& e : ep) {
       const double d = e.level_part - e.level_table;
       const bool ok = std::abs(d) > 0.3 * std::abs(A - C);  // edge_points keeps only such windows

@@ -254,8 +254,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
       // on the top face's own step): B tanh(p / B), linear for p << B; it is gone once the band
       // reaches past where the detector reads the table's level (lit_band_pull).
       // (Only where there is a band: this runs for every point of every iteration of every start.)
-      const double pull =
-          p0 > 0 ? lit_band_pull(p0, e.band_saturation_mm, o.lit_band_window ? e.blur_mm : 0.0, e.level_read_mm) : 0.0;
+      const double pull = p0 > 0 ? lit_band_pull(p0, e.band_saturation_mm, e.blur_mm, e.level_read_mm) : 0.0;
       // The share here is band band_scale + band_offset (EdgeSet::band_scale): p the pull per
       // unit of the fitted share, p_fixed the part that does not depend on it.
       const bool levels = p0 > 0 && e.band_scale.size() == n && e.band_offset.size() == n;

@@ -72,9 +72,6 @@ struct FitOptions {
   /// residual out of the sandwich, which had covered the edges' common bias on the ideal
   /// renderer (LocateOptions::edge_bias_px now does).
   bool fit_curvature = true;
-  /// A lit band wider than the detector's window is read as the level beyond the edge and pulls
-  /// nothing (lit_band_pull's window; false: B tanh(p / B) alone, which saturates instead).
-  bool lit_band_window = true;
   /// A bright thick part's lit wall band (its share fitted, common to the walls) departs from
   /// the fitted share on each wall by up to this fraction of the parallax p (top minus foot along
   /// the normal): an error parallax_error * p common to each primitive, independent between

@@ -167,19 +167,16 @@ TEST(PoseFit, LitWallBandFollowsTheLocalLevels) {
   const double W = 62, A0 = 145, C0 = 26, B = 0.4;
   auto top_at = [&](const Eigen::Vector2d& c) { return A0 + 0.4 * c.x(); };
   auto table_at = [&](const Eigen::Vector2d& away) { return away.x() > 0.5 ? 12.0 : C0; };
+  // The levels as the points' windows read them, noted as lit_wall_edges asks for each point's share.
+  std::vector<double> scale, offset;
   EdgeSet e = lit_wall_edges(part, truth, 0, B, [&](const Primitive&, const Eigen::Vector2d& c, const Eigen::Vector2d& away) {
-    return (W - table_at(away)) / (top_at(c) - table_at(away));
-  });
-  // The levels as the points' windows read them (the same walk as lit_wall_edges).
-  const Eigen::Rotation2Dd R(truth.z());
-  for_each_outline_sample(part, [&](int, const Primitive& p, double s) {
-    const Eigen::Vector2d tg = tangent_at(p, s);
-    const Eigen::Vector2d away = R * Eigen::Vector2d(tg.y(), -tg.x());
-    const Eigen::Vector2d c = R * point_at(p, s) + truth.head<2>();
     const double d = top_at(c) - table_at(away);
-    e.band_scale.push_back((A0 - C0) / d);
-    e.band_offset.push_back((C0 - table_at(away)) / d);
+    scale.push_back((A0 - C0) / d);
+    offset.push_back((C0 - table_at(away)) / d);
+    return (W - table_at(away)) / d;
   });
+  e.band_scale = scale;
+  e.band_offset = offset;
   ASSERT_EQ(e.band_scale.size(), e.top.size());
   const FitResult f = fit_pose(index, e, truth, FitOptions{});
   EXPECT_NEAR(f.band, (W - C0) / (A0 - C0), 1e-3);
