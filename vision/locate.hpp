@@ -52,8 +52,12 @@ struct LocateOptions {
   /// covariance's shortfall.
   double edge_bias_px = 0.010;
   /// The same for a silhouette (back light, a dark part on a bright table), whose facing walls'
-  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.010 px (0.005 before round 15).
-  double silhouette_edge_bias_px = 0.010;
+  /// bias FitOptions::silhouette_wall_share_sigma carries: 0.007 px. Round 13 of issue 13: with
+  /// the walls' pull band_pull(p), the development sets' back-lit position errors (seeds
+  /// 5000-5199, 9000-9199) leave 0.51 of the 0.010 px term's variance once the residuals' and the
+  /// walls' terms are taken off (sum e^2 - P_res - P_walls over sum P_bias), so 0.010 sqrt(0.51).
+  /// (0.010 from round 15, 0.005 before.)
+  double silhouette_edge_bias_px = 0.007;
   /// A silhouette's facing walls (back light, t > 0) move the seen edge outward by beta
   /// band_pull(p) of their parallax p, one beta for a material and light
   /// (FitOptions::silhouette_wall_share_sigma). 0: not known, P carries it as

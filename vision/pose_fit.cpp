@@ -437,7 +437,7 @@ FitResult fit_pose(const PartIndex& part, const EdgeSet& e, const Eigen::Vector3
         g_p[k].assign(part.loops[k].contour().size(), VecU::Zero()), g_b[k] = g_p[k];
       for (size_t i = 0; i < n; ++i) {
         if (!in[i]) continue;
-        g_p[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));
+        if (kp > 0) g_p[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](3) * parallax(i));
         g_b[match[i].loop][match[i].cp.primitive] += dpsi[i] * J[i].transpose() * (-J[i](4));
       }
       // P = sum over walls of (Hi g)(Hi g)' per unit variance: a sum of squares, never below 0.

@@ -129,7 +129,7 @@ TEST_F(LocateCli, WallShareCorrectsASilhouettesPose) {
 
 // diagnostics.P_image_terms: P_image is the sum of the residuals', the walls' and the edge bias's
 // terms; the edge bias is (edge_bias_px mm_per_px)^2 in x and y alone (0.010 px for a bright
-// face and for a silhouette); a flat part has no wall term, the same image read as a 3 mm part
+// face, 0.007 px for a silhouette); a flat part has no wall term, the same image read as a 3 mm part
 // has one, and for a silhouette it is sigma^2 d d' with d = d_pose_d_wall_share, sigma 0.040.
 TEST_F(LocateCli, ImageCovarianceIsTheSumOfItsTerms) {
   for (const char* extra : {"", "--thickness 3"}) {
@@ -145,7 +145,8 @@ TEST_F(LocateCli, ImageCovarianceIsTheSumOfItsTerms) {
       const double sum = t["residuals"][a][b].get<double>() + t["walls"][a][b].get<double>() + t["edge_bias"][a][b].get<double>();
       EXPECT_NEAR(d["P_image"][a][b].get<double>(), sum, 1e-12 * scale) << extra << " element " << k;
     }
-    const double bias_mm = 0.010 * d["mm_per_px"].get<double>();
+    const double bias_px = d["bright_part"].get<bool>() ? 0.010 : 0.007;
+    const double bias_mm = bias_px * d["mm_per_px"].get<double>();
     EXPECT_NEAR(t["edge_bias"][0][0].get<double>(), bias_mm * bias_mm, 1e-15) << extra;
     EXPECT_NEAR(t["edge_bias"][1][1].get<double>(), bias_mm * bias_mm, 1e-15) << extra;
     EXPECT_EQ(t["edge_bias"][2][2].get<double>(), 0.0) << extra;
