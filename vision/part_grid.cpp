@@ -118,7 +118,8 @@ PartGrid::Hit PartGrid::piece_closest(int32_t i, const Vec2& q) const {
     const Vec2 d = q - cp.point;
     cp.distance = d.norm();
     h.away = right_of(t);
-    cp.normal = cp.distance > 0.0 ? Vec2(d / cp.distance) : h.away;
+    // The line's normal signed towards q, not d / |d| (registration's closest_point: the same).
+    cp.normal = d.dot(h.away) >= 0.0 ? h.away : Vec2(-h.away);
     return h;
   }
   // An arc: away from the material is the radial direction times the sense of travel.
@@ -142,7 +143,7 @@ PartGrid::Hit PartGrid::piece_closest(int32_t i, const Vec2& q) const {
     const Vec2 e = q - cp.point;
     cp.distance = e.norm();
     h.away = (sense / rq) * v;
-    cp.normal = cp.distance > 0.0 ? Vec2(e / cp.distance) : h.away;
+    cp.normal = cp.distance > 0.0 ? Vec2((rq >= p.radius ? 1.0 : -1.0) / rq * v) : h.away;
     return h;
   }
   const double da = (q - p.a).squaredNorm(), db = (q - p.b).squaredNorm();

@@ -69,5 +69,25 @@ TEST(Geometry, FeatureClosestPointMatchesPrimitive) {
   }
 }
 
+// A point on a line or an arc to rounding (the seen edge of a noise-free test, a fit that has
+// converged onto its points) has the curve's normal, not the direction of a 1e-15 mm offset,
+// which points anywhere: the fit's Jacobian is built from it.
+TEST(Geometry, NormalOfAPointOnTheCurveIsTheCurvesNormal) {
+  const Loop loop = rounded_square();
+  int on_curve = 0;
+  for (const Primitive& p : loop)
+    for (double s : {0.1, 0.3, 0.5, 0.7, 0.9})
+      for (const Vec2& jitter : {Vec2(0, 0), Vec2(1e-15, -2e-15), Vec2(-3e-15, 1e-15)}) {
+        const Vec2 q = point_at(p, s) + jitter;
+        const ClosestPoint cp = closest_point(p, q);
+        if (cp.feature.kind == Feature::Kind::Point) continue;
+        ++on_curve;
+        EXPECT_LT(cp.distance, 1e-12);
+        EXPECT_NEAR(std::abs(cp.normal.dot(tangent_at(p, s))), 0.0, 1e-12) << "s " << s;
+        EXPECT_NEAR(cp.normal.norm(), 1.0, 1e-12);
+      }
+  EXPECT_EQ(on_curve, 75);  // 5 pieces, 5 places, 3 offsets: none at a vertex
+}
+
 }  // namespace
 }  // namespace sram

@@ -194,10 +194,10 @@ TEST(PoseFit, LitWallBandFollowsTheLocalLevels) {
 
 // Each lit wall's own share error (FitOptions::wall_band_share_sigma s): on the bracket, the
 // pose's covariance when every primitive's share is drawn N(band, s^2) and the edges refitted is
-// P_walls (300 draws, the residuals' sigma floor raised to 1 mm so that Huber's weights stay 1:
-// y and theta within 25%, x 1.35 times P's, whose cause was not looked into; checked within
-// 40%). The fitted band takes the walls' mean, so what is left moves the pose; the walls the top
-// hides have no band and add nothing.
+// P_walls (300 draws, the residuals' sigma floor raised to 1 mm so that Huber's weights stay 1;
+// checked within 25%, three times a 300-draw variance's 8%; 3000 draws agree to 1%). The fitted
+// band takes the walls' mean, so what is left moves the pose; the walls the top hides have no
+// band and add nothing. (Until the thirteenth round x was 1.37 times P_walls: next test.)
 TEST(PoseFit, LitWallShareErrorPerWallIsItsCovariance) {
   const Part part = bracket();
   const PartIndex index(part);
@@ -225,8 +225,43 @@ TEST(PoseFit, LitWallShareErrorPerWallIsItsCovariance) {
     const Eigen::Vector3d d = fit_pose(index, e, truth, plain).pose - truth;
     C += d * d.transpose() / draws;
   }
-  for (int a = 0; a < 3; ++a) EXPECT_NEAR(C(a, a), nominal.P_walls(a, a), 0.4 * nominal.P_walls(a, a)) << a;
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(C(a, a), nominal.P_walls(a, a), 0.25 * nominal.P_walls(a, a)) << a;
   EXPECT_GT(std::sqrt(nominal.P_walls(0, 0)) + std::sqrt(nominal.P_walls(1, 1)), 1e-3);  // not nothing
+}
+
+// The same per-wall term against the fit's own response, wall by wall: each primitive's share
+// moved by 0.01 alone, the converged fits' pose changes (linear in it: 0.001 and 0.04 give the
+// same to 5 digits) summed as s^2 sum d d' are P_walls to 0.5%. Before the closest point took
+// the curve's normal for a point on it, the noise-free points on the walls the top hides had
+// random normals in P's Jacobian, and x was 1.39 times P_walls, y 0.88.
+TEST(PoseFit, LitWallShareErrorPerWallIsTheFitsResponse) {
+  const Part part = bracket();
+  const PartIndex index(part);
+  const Eigen::Vector3d truth(5.0, 3.0, 0.2);
+  const double band = 0.3, B = 0.4, s = 0.04, delta = 0.01;
+  FitOptions fo;
+  fo.coarse_first = false;
+  fo.wall_band_share_sigma = s;
+  fo.sigma_floor_mm = 1.0;
+  const FitResult nominal = fit_pose(index, lit_wall_edges(part, truth, band, B), truth, fo);
+  FitOptions plain = fo;
+  plain.wall_band_share_sigma = 0;
+  const Eigen::Vector3d p0 = fit_pose(index, lit_wall_edges(part, truth, band, B), truth, plain).pose;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  int moved = 0;
+  for (const Loop* l : {&part.outer, &part.holes[0], &part.holes[1]})
+    for (const Primitive& wall : *l) {
+      const EdgeSet e = lit_wall_edges(part, truth, band, B, [&](const Primitive& p, const Eigen::Vector2d&, const Eigen::Vector2d&) {
+        return &p == &wall ? band + delta : band;
+      });
+      const Eigen::Vector3d d = (fit_pose(index, e, truth, plain).pose - p0) / delta;
+      moved += d.head<2>().norm() > 1e-3;
+      C += s * s * d * d.transpose();
+    }
+  EXPECT_GE(moved, 10);  // the walls facing the camera (12 of 16 pieces)
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      EXPECT_NEAR(nominal.P_walls(a, b), C(a, b), 0.005 * std::sqrt(C(a, a) * C(b, b))) << a << " " << b;
 }
 
 // The band's share is bounded (FitOptions::band_min, band_max): edges seen as if the share were

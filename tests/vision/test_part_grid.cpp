@@ -38,6 +38,27 @@ PartGrid::Hit brute_force(const Part& part, const Vec2& q) {
   return best;
 }
 
+// As registration's closest_point: a query on a line or an arc to rounding gets the curve's
+// normal (the fit's Jacobian row), not the direction of its 1e-15 mm offset.
+TEST(PartGrid, NormalOfAPointOnTheOutlineIsTheCurvesNormal) {
+  const Part part = testparts::bracket();
+  std::vector<const Loop*> loops{&part.outer};
+  for (const Loop& h : part.holes) loops.push_back(&h);
+  const PartGrid grid(loops);
+  int on_curve = 0;
+  for (const Loop* l : loops)
+    for (const Primitive& p : *l)
+      for (double s : {0.2, 0.4, 0.6, 0.8})
+        for (const Vec2& jitter : {Vec2(0, 0), Vec2(2e-15, -1e-15)}) {
+          const PartGrid::Hit h = grid.closest(point_at(p, s) + jitter);
+          if (h.cp.feature.kind == Feature::Kind::Point) continue;
+          ++on_curve;
+          EXPECT_NEAR(std::abs(h.cp.normal.dot(tangent_at(p, s))), 0.0, 1e-12) << "s " << s;
+          EXPECT_NEAR(std::abs(h.cp.normal.dot(h.away)), 1.0, 1e-12);
+        }
+  EXPECT_GE(on_curve, 100);
+}
+
 TEST(PartGrid, SameAnswerAsEveryLoopChecked) {
   const std::vector<Part> parts = {bench_part(), testparts::bracket(), mirrored(testparts::bracket()),
                                    testparts::dxf_part("d2g_Wiele.dxf", 0),
