@@ -58,7 +58,7 @@ namespace {
 // locked) before the first cycle: a stack page first touched inside a cycle is a page fault.
 void prefault_stack() {
   constexpr size_t kBytes = 256 * 1024;
-  volatile unsigned char buffer[kBytes];
+  [[maybe_unused]] volatile unsigned char buffer[kBytes];  // volatile: the writes stay
   for (size_t i = 0; i < kBytes; i += 4096) buffer[i] = 0;
 }
 }  // namespace
