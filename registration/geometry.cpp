@@ -214,9 +214,7 @@ ClosestPoint closest_point(const Primitive& p, const Vec2& q) {
     cp.feature.t = t;
     const Vec2 d = q - cp.point;
     cp.distance = d.norm();
-    // The line's normal signed towards q, not d / |d|: equal off the line, and still the line's
-    // normal for a point on it to rounding (d / |d| of a 1e-15 mm d points anywhere).
-    cp.normal = d.dot(right_of(t)) >= 0.0 ? right_of(t) : Vec2(-right_of(t));
+    cp.normal = normal_towards(right_of(t), d);
     return cp;
   }
   const Vec2 d = q - p.centre;
@@ -233,9 +231,7 @@ ClosestPoint closest_point(const Primitive& p, const Vec2& q) {
     cp.feature.radius = p.radius;
     const Vec2 e = q - cp.point;
     cp.distance = e.norm();
-    // The radial direction signed towards q (as for a line, exact for a point on the arc).
-    if (cp.distance > 0.0 && rq > 0.0) cp.normal = (rq >= p.radius ? 1.0 : -1.0) / rq * d;
-    else cp.normal = right_of(tangent_at(p, f));
+    cp.normal = cp.distance > 0.0 && rq > 0.0 ? normal_towards(d / rq, e) : right_of(tangent_at(p, f));
     return cp;
   }
   const double da = (q - p.a).squaredNorm();

@@ -89,6 +89,11 @@ struct ClosestPoint {
 /// to the even-odd test (contains).
 bool outside_of_loop(const Loop& loop, const ClosestPoint& cp, const Vec2& q);
 
+/// The unit normal n or -n, whichever points to the side of the offset d = q - point: a closest
+/// point's normal that stays the curve's own for q on the curve to rounding (d / |d| of a 1e-15
+/// mm offset points anywhere, and the pose fit's Jacobian is built from it).
+inline Vec2 normal_towards(const Vec2& n, const Vec2& d) { return d.dot(n) >= 0.0 ? n : Vec2(-n); }
+
 /// Exact closest point on one primitive.
 ClosestPoint closest_point(const Primitive& p, const Vec2& q);
 /// Exact closest point on a loop by checking every primitive (O(n); the reference for the index).

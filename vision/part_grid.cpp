@@ -118,8 +118,7 @@ PartGrid::Hit PartGrid::piece_closest(int32_t i, const Vec2& q) const {
     const Vec2 d = q - cp.point;
     cp.distance = d.norm();
     h.away = right_of(t);
-    // The line's normal signed towards q, not d / |d| (registration's closest_point: the same).
-    cp.normal = d.dot(h.away) >= 0.0 ? h.away : Vec2(-h.away);
+    cp.normal = normal_towards(h.away, d);
     return h;
   }
   // An arc: away from the material is the radial direction times the sense of travel.
@@ -143,7 +142,7 @@ PartGrid::Hit PartGrid::piece_closest(int32_t i, const Vec2& q) const {
     const Vec2 e = q - cp.point;
     cp.distance = e.norm();
     h.away = (sense / rq) * v;
-    cp.normal = cp.distance > 0.0 ? Vec2((rq >= p.radius ? 1.0 : -1.0) / rq * v) : h.away;
+    cp.normal = cp.distance > 0.0 ? normal_towards(v / rq, e) : h.away;
     return h;
   }
   const double da = (q - p.a).squaredNorm(), db = (q - p.b).squaredNorm();
